@@ -4,11 +4,15 @@
 //! code; everything else is library code.
 
 pub mod bench;
+mod compare;
+mod converge;
 mod render;
 
 use clap::{Parser, Subcommand};
 
 pub use bench::BenchArgs;
+pub use compare::{CompareArgs, DISAGREE_EXIT_CODE};
+pub use converge::ConvergeArgs;
 pub use render::RenderArgs;
 
 /// ember: a physically based Monte Carlo renderer.
@@ -28,6 +32,12 @@ pub enum Command {
     /// Time BVH builds and rays/s of Embree and the built-in BVH on the
     /// same rays (docs/benchmarks.md).
     Bench(BenchArgs),
+    /// Measure error against a reference for combinations of settings ×
+    /// spp or time budgets: CSV, JSON, a table and log–log plots.
+    Converge(ConvergeArgs),
+    /// Render a scene with two sets of settings and test that the images
+    /// agree up to noise (exit code 3 if not).
+    Compare(CompareArgs),
 }
 
 /// Runs the parsed command line; returns the process exit code.
@@ -35,5 +45,7 @@ pub fn run(cli: Cli) -> Result<i32, crate::Error> {
     match cli.command {
         Command::Render(args) => render::execute(*args),
         Command::Bench(args) => bench::run(&args).map(|()| 0),
+        Command::Converge(args) => converge::execute(args),
+        Command::Compare(args) => compare::execute(args),
     }
 }
