@@ -10,7 +10,8 @@
 //! differ far less than independent ones, so this bound is loose; what it
 //! catches is a backend that is wrong (a missing or misplaced hit changes
 //! many pixels by much more than their noise). The fraction of differing
-//! pixels and of |z| > 3 is printed.
+//! pixels and of |z| > 3 is printed. Negative control: the same rule
+//! rejects the BVH image with every light ×1.05.
 //!
 //! On the Cornell box always; on Dabrovic Sponza (66 450 triangles, its
 //! `ember render model.obj` setup: framing camera, a constant white
@@ -24,6 +25,7 @@ mod render_support;
 
 use std::path::PathBuf;
 
+use ember::analysis::compare::statistics;
 use ember::analysis::{CompareOptions, Rule, compare};
 use render_support::crate_path;
 
@@ -95,6 +97,21 @@ fn check(scene: PathBuf, settings: &[(&str, &str)]) -> f64 {
         observed
     );
     assert!(c.z.iter().all(|z| z.abs() < 4.0), "Z = {:?}", c.z);
+    // Negative control: the BVH image with every light ×1.05 (the scene is
+    // linear in emission: the image and its standard deviation ×1.05)
+    // fails the same rule.
+    let mut brighter = b.image.clone();
+    brighter.rgb.iter_mut().for_each(|p| *p = *p * 1.05);
+    if let Some(v) = brighter.variance.as_mut() {
+        v.iter_mut().for_each(|p| *p = *p * (1.05 * 1.05));
+    }
+    let wrong = statistics(&a.image, &brighter, c.a.clone(), c.b.clone(), c.rule).unwrap();
+    eprintln!(
+        "light ×1.05 on B: Z = {:.1?}, {:.2}% beyond 3σ",
+        wrong.z,
+        100.0 * wrong.beyond_3_sigma
+    );
+    assert!(!wrong.agree, "a 5% brighter light passed");
     differing as f64 / pixels as f64
 }
 
