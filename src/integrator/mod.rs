@@ -35,11 +35,17 @@
 //! file's `integrator = "NAME"` then work unchanged.
 
 mod debug;
+mod direct;
+mod estimate;
+mod path;
 mod simple;
 
 use glam::{UVec2, Vec2};
 
 pub use debug::{AmbientOcclusion, DebugIntegrator, DebugKind};
+pub use direct::DirectLighting;
+pub use estimate::MisWeights;
+pub use path::{PathTracer, RR_MAX_SURVIVAL, RR_MIN_SURVIVAL, SEGMENT_LIMIT, rr_survival};
 pub use simple::SimpleDirect;
 
 use crate::accel::Accel;
@@ -55,10 +61,12 @@ use crate::scene::{Interaction, Scene};
 pub const FIRST_INTEGRATOR_DIMENSION: u32 = FIRST_FREE_DIMENSION + 2;
 
 /// The integrator names `--integrator` and `integrator = "…"` accept.
-pub const NAMES: &[&str] = &["simple", "albedo", "normal", "depth", "ao"];
+pub const NAMES: &[&str] = &[
+    "path", "direct", "simple", "albedo", "normal", "depth", "ao",
+];
 
-/// The integrator used when none is named.
-pub const DEFAULT: &str = "simple";
+/// The integrator used when none is named: the path tracer.
+pub const DEFAULT: &str = "path";
 
 /// Which kind of ray, for the counters.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -184,6 +192,8 @@ pub trait Integrator: Send + Sync {
 /// The integrator `settings.integrator` names.
 pub fn build(settings: &Settings) -> Result<Box<dyn Integrator>, crate::Error> {
     Ok(match settings.integrator.as_str() {
+        "path" => Box::new(PathTracer),
+        "direct" => Box::new(DirectLighting),
         "simple" => Box::new(SimpleDirect),
         "albedo" => Box::new(DebugIntegrator(DebugKind::Albedo)),
         "normal" => Box::new(DebugIntegrator(DebugKind::Normal)),

@@ -39,11 +39,11 @@ pub const SETTING_KEYS: &[(&str, &str)] = &[
     ),
     (
         "integrator",
-        "which integrator renders the image (default simple)",
+        "which integrator renders the image: path, direct, simple, albedo, normal, depth or ao (default path)",
     ),
     (
         "strategy",
-        "direct-lighting strategy: light, bsdf, balance or power (default power)",
+        "direct-lighting strategy of direct and path: light, bsdf, balance or power (default power)",
     ),
     (
         "light_samples",
@@ -112,7 +112,7 @@ pub struct SettingError {
     pub message: String,
 }
 
-/// Direct-lighting strategy of the `direct` integrator (issue 7).
+/// Direct-lighting strategy of the `direct` and `path` integrators.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Strategy {
     /// Light sampling only.
