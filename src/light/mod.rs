@@ -295,11 +295,14 @@ impl Light {
     }
 
     /// [`Light::pdf_li`] for a ray from `ctx` along `wi` that hit this
-    /// light's shape at `hit` (O(1) for mesh lights). Lights without a
-    /// shape ignore `hit`.
+    /// light's shape at `hit` (O(1) for mesh lights; for spheres the cap
+    /// density even where a ray from the offset origin grazes the sphere
+    /// just outside the cone seen from `ctx.p`). Lights without a shape
+    /// ignore `hit`.
     pub fn pdf_li_hit(&self, ctx: &LightSampleContext, wi: Vec3, hit: &SurfaceHit) -> f32 {
         match self {
             Light::Area(l) => l.pdf_li_hit(ctx, wi, hit),
+            Light::Sphere(l) => l.pdf_li_hit(ctx, wi, hit),
             _ => self.pdf_li(ctx, wi),
         }
     }

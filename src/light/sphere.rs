@@ -25,7 +25,7 @@ use glam::{DVec3, Vec2, Vec3};
 
 use super::error::{check_finite, check_positive, check_rgb};
 use super::{LightError, LightLePdf, LightLeSample, LightLiSample, LightPoint, LightSampleContext};
-use crate::accel::Hit;
+use crate::accel::{Hit, SurfaceHit};
 use crate::color::Rgb;
 use crate::geometry::float::gamma;
 use crate::geometry::{Ray, spawn::offset_ray_origin};
@@ -221,6 +221,26 @@ impl SphereLight {
             distance: dist as f32,
             target: Some(target),
         })
+    }
+
+    /// Solid-angle density of `wi` from `ctx` for a ray known to hit this
+    /// sphere at `hit` (a BSDF-sampled ray, which leaves from `ctx.p`
+    /// offset off its surface): outside the sphere the cap density, without
+    /// [`Self::pdf_li`]'s in-cone test. The ray left from the offset origin,
+    /// so it may graze the sphere just outside the cone seen from `ctx.p`
+    /// (a band as wide as the offset over the distance: 2⁻⁷ per coordinate
+    /// at 10⁵ from the origin), where that test says 0 and MIS would give
+    /// the BSDF sample full weight — a bias as large as the band
+    /// (`tests/render_scale.rs` measured +0.7% on a plane at 10⁵). Inside
+    /// the sphere, as `pdf_li`; 0 for a hit on another shape.
+    pub(super) fn pdf_li_hit(&self, ctx: &LightSampleContext, wi: Vec3, hit: &SurfaceHit) -> f32 {
+        if (hit.geom_id, hit.prim_id) != (self.geom_id, self.prim_id) {
+            return 0.0;
+        }
+        match self.cap(ctx.p) {
+            Some(cap) => (1.0 / (std::f64::consts::TAU * cap.t_max)) as f32,
+            None => self.pdf_li(ctx, wi),
+        }
     }
 
     pub(super) fn pdf_li(&self, ctx: &LightSampleContext, wi: Vec3) -> f32 {
