@@ -30,7 +30,7 @@ use ember::analysis::{CompareOptions, Rule, compare};
 use render_support::crate_path;
 
 /// The integrator both renders use.
-const INTEGRATOR: &str = "simple";
+const INTEGRATOR: &str = "path";
 
 /// Whether Embree can be compared; panics if CI requires it and it is
 /// absent.
@@ -101,9 +101,9 @@ fn check(scene: PathBuf, settings: &[(&str, &str)]) -> f64 {
     // linear in emission: the image and its standard deviation ×1.05)
     // fails the same rule.
     let mut brighter = b.image.clone();
-    brighter.rgb.iter_mut().for_each(|p| *p = *p * 1.05);
+    brighter.rgb.iter_mut().for_each(|p| *p *= 1.05);
     if let Some(v) = brighter.variance.as_mut() {
-        v.iter_mut().for_each(|p| *p = *p * (1.05 * 1.05));
+        v.iter_mut().for_each(|p| *p *= 1.05 * 1.05);
     }
     let wrong = statistics(&a.image, &brighter, c.a.clone(), c.b.clone(), c.rule).unwrap();
     eprintln!(

@@ -6,18 +6,17 @@
 //! - per channel the image-mean ratio mean(t)/mean(r), within 1%;
 //! - per channel the global bias statistic
 //!   Z = Σ(t − r) / √Σ(var_t + var_r), |Z| < 4 (four scenes × three
-//!   channels × two integrators do not fail by chance: P(|Z| > 4) ≈ 6·10⁻⁵
-//!   each);
+//!   channels do not fail by chance: P(|Z| > 4) ≈ 6·10⁻⁵ each);
 //! - a negative control: the same render with every light ×1.05 must
 //!   fail (|Z| > 4 in some channel). Every pixel of these scenes is
 //!   linear in the emission (all light comes from the emitters), so the
 //!   render with the lights ×1.05 is exactly the render ×1.05: Z is
 //!   recomputed with t and var_t scaled instead of rendering twice.
 //!
-//! The point light, sphere light and white furnace have no indirect light
-//! (a plane with a black occluder, a convex sphere), so the direct-only
-//! `simple` integrator renders them exactly; the Cornell box needs `path`.
-//! The three are also judged against their closed forms (`analytic.exr`
+//! All four render with `path`, as Mitsuba rendered them (the point
+//! light, sphere light and white furnace have no indirect light, so
+//! `simple` would match them too; the Cornell box needs `path`). The
+//! three analytic scenes are also judged against their closed forms (`analytic.exr`
 //! where `analytic_mask.exr` is set) within 3σ of ember's own variance.
 //! How ember's conventions map to Mitsuba's: `docs/validation.md`.
 
@@ -29,10 +28,9 @@ use ember::color::Rgb;
 use ember::film::exr::read_exr;
 use render_support::{crate_path, render_file};
 
-/// The integrator of the scenes without indirect light.
-const DIRECT_INTEGRATOR: &str = "simple";
-/// The integrator of the Cornell box (max_depth 8, RR from depth 5).
-const GLOBAL_INTEGRATOR: &str = "path";
+/// The integrator of every scene (the references' own: `path`, max_depth
+/// 8, Russian roulette from the 5th vertex).
+const INTEGRATOR: &str = "path";
 
 /// Largest |Z| per channel that agrees.
 const Z_LIMIT: f64 = 4.0;
@@ -156,21 +154,20 @@ fn check_closed_form(scene: &str, refs: &std::path::Path, t: &[Rgb], vt: &[Rgb])
 
 #[test]
 fn point_light_scene_matches_mitsuba() {
-    check("light_point", "light_point", DIRECT_INTEGRATOR, 64, 4);
+    check("light_point", "light_point", INTEGRATOR, 64, 4);
 }
 
 #[test]
 fn sphere_light_scene_matches_mitsuba() {
-    check("light_sphere", "light_sphere", DIRECT_INTEGRATOR, 64, 4);
+    check("light_sphere", "light_sphere", INTEGRATOR, 64, 4);
 }
 
 #[test]
 fn constant_environment_scene_matches_mitsuba() {
-    check("env_constant", "env_constant", DIRECT_INTEGRATOR, 64, 4);
+    check("env_constant", "env_constant", INTEGRATOR, 64, 4);
 }
 
 #[test]
-#[ignore = "needs the path integrator (feat/path)"]
 fn cornell_box_matches_mitsuba() {
-    check("cornell", "cbox_classic", GLOBAL_INTEGRATOR, 64, 4);
+    check("cornell", "cbox_classic", INTEGRATOR, 64, 4);
 }

@@ -33,7 +33,7 @@ use ember::film::FilmImage;
 use render_support::{crate_path, render_file};
 
 /// The integrator of every render here.
-const INTEGRATOR: &str = "simple";
+const INTEGRATOR: &str = "path";
 /// Samples per pixel of the Cornell box renders (128², the mean to ≈ 0.2%).
 const CORNELL_SPP: u32 = 64;
 /// Samples per pixel of the plane renders (96², the mean to ≈ 0.03%).
