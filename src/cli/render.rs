@@ -48,7 +48,7 @@ pub struct RenderArgs {
     /// Image size WxH.
     #[arg(long)]
     pub resolution: Option<String>,
-    /// Integrator.
+    /// Integrator: path (default), direct, simple, albedo, normal, depth, ao.
     #[arg(long)]
     pub integrator: Option<String>,
     /// Sampler: independent, stratified, lhs, qmc, halton.

@@ -64,15 +64,20 @@ impl Integrator for DirectLighting {
         let mut l = cx.scene.le(&it);
         if cx.settings.max_depth >= 2 {
             if let Some(bsdf) = cx.scene.bsdf(&it) {
-                l += direct_light(cx, &it, &bsdf);
+                let (from_lights, from_bsdf) = direct_light(cx, &it, &bsdf);
+                // In the path tracer's order of additions, so that both
+                // give the same image from the same numbers.
+                l += from_lights;
+                l += from_bsdf;
             }
         }
         LiSample { l, aovs }
     }
 }
 
-/// The two-strategy estimate of direct light at `it` (module doc).
-fn direct_light(cx: &mut TraceContext<'_>, it: &Interaction, bsdf: &Bsdf) -> Rgb {
+/// The two-strategy estimate of direct light at `it` (module doc): the
+/// light-sampling and the BSDF-sampling sums, each divided by its count.
+fn direct_light(cx: &mut TraceContext<'_>, it: &Interaction, bsdf: &Bsdf) -> (Rgb, Rgb) {
     let mis = mis_weights(cx.settings, cx.settings.bsdf_samples);
     let ctx = it.light_context(bsdf);
     let mut from_lights = Rgb::BLACK;
@@ -104,12 +109,8 @@ fn direct_light(cx: &mut TraceContext<'_>, it: &Interaction, bsdf: &Bsdf) -> Rgb
         };
         from_bsdf += beta * found;
     }
-    let mut l = Rgb::BLACK;
-    if mis.n_light > 0 {
-        l += from_lights * (1.0 / mis.n_light as f32);
-    }
-    if mis.n_bsdf > 0 {
-        l += from_bsdf * (1.0 / mis.n_bsdf as f32);
-    }
-    l
+    let mean = |sum: Rgb, n: u32| {
+        if n > 0 { sum * (1.0 / n as f32) } else { sum }
+    };
+    (mean(from_lights, mis.n_light), mean(from_bsdf, mis.n_bsdf))
 }
