@@ -35,11 +35,13 @@
 //! file's `integrator = "NAME"` then work unchanged.
 
 mod debug;
+mod light_tracer;
 mod simple;
 
 use glam::{UVec2, Vec2};
 
 pub use debug::{AmbientOcclusion, DebugIntegrator, DebugKind};
+pub use light_tracer::LightTracer;
 pub use simple::SimpleDirect;
 
 use crate::accel::Accel;
@@ -55,7 +57,7 @@ use crate::scene::{Interaction, Scene};
 pub const FIRST_INTEGRATOR_DIMENSION: u32 = FIRST_FREE_DIMENSION + 2;
 
 /// The integrator names `--integrator` and `integrator = "…"` accept.
-pub const NAMES: &[&str] = &["simple", "albedo", "normal", "depth", "ao"];
+pub const NAMES: &[&str] = &["simple", "light", "albedo", "normal", "depth", "ao"];
 
 /// The integrator used when none is named.
 pub const DEFAULT: &str = "simple";
@@ -185,6 +187,7 @@ pub trait Integrator: Send + Sync {
 pub fn build(settings: &Settings) -> Result<Box<dyn Integrator>, crate::Error> {
     Ok(match settings.integrator.as_str() {
         "simple" => Box::new(SimpleDirect),
+        "light" => Box::new(LightTracer::default()),
         "albedo" => Box::new(DebugIntegrator(DebugKind::Albedo)),
         "normal" => Box::new(DebugIntegrator(DebugKind::Normal)),
         "depth" => Box::new(DebugIntegrator(DebugKind::Depth)),
