@@ -346,3 +346,48 @@ fn splats_scale_with_the_crop_window() {
     eprintln!("full vs crop {crop:?}: {}", a.summary());
     assert!(a.agrees(), "crop: {}", a.summary());
 }
+
+/// `scenes/lights/area.toml` with `camera_keys` added to its `[camera]`,
+/// written to a scratch file.
+fn area_scene_with_camera(name: &str, camera_keys: &str) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(scene_file("area")).unwrap();
+    let text = text.replacen("fov = 40\n", &format!("fov = 40\n{camera_keys}\n"), 1);
+    assert!(text.contains(camera_keys), "the scene's camera changed");
+    let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("light_tracer_{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// A thin lens: `Camera::sample_wi`'s lens density and importance.
+#[test]
+fn thin_lens_camera() {
+    let path = area_scene_with_camera("thin_lens", "aperture_radius = 0.2\nfocus_distance = 3.5");
+    check_light_type("area, thin lens", &path);
+}
+
+/// Near and far clip planes that cut through the floor: connections
+/// outside the clip range are not splatted, and the shadow ray stops at
+/// the near plane, as camera rays start there.
+#[test]
+fn clip_range() {
+    let path = area_scene_with_camera("clip", "near_clip = 4.2\nfar_clip = 5.6");
+    check_light_type("area, clipped", &path);
+}
+
+/// One segment: `light` renders only the emission seen directly (the
+/// light sphere), as `simple` does.
+#[test]
+fn emitters_seen_directly() {
+    let path = scene_file("sphere");
+    let one = [("max_depth", "1"), ("spp", "4"), ("pass_spp", "4")];
+    let simple = estimate(&path, &one, &SimpleDirect, 3000);
+    let light = estimate(&path, &one, &LightTracer::default(), 4000);
+    let a = compare_regions(&simple, &light, 1.0);
+    eprintln!(
+        "max_depth 1: mean {:.4}; {}",
+        simple.overall_mean(),
+        a.summary()
+    );
+    assert!(simple.overall_mean() > 0.0, "the light is in view");
+    assert!(a.agrees(), "max_depth 1: {}", a.summary());
+}

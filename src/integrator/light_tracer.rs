@@ -70,9 +70,22 @@
 //! # Russian roulette
 //!
 //! With `rr` on, from the `rr_depth`-th surface vertex on the walk survives
-//! each scattering with probability `q = min(max(β)/max(β₀), 0.95)` —
-//! throughput relative to the emitted particle's, Mitsuba's rule adapted to
-//! flux-valued throughput — and `β ← β/q`; unbiased for any `q > 0`.
+//! each scattering with probability `q = min(max(β)/max(β₀), 0.999)` —
+//! the throughput relative to the emitted particle's (flux-valued
+//! throughput normalized), and `β ← β/q`; unbiased for any `q > 0`. After
+//! one roulette the relative throughput is 1, so later ones survive with
+//! the albedo and keep the weight at 1 (pbrt-v4's rule).
+//!
+//! The cap is not Mitsuba's 0.95: a cap c makes the weight of a walk over
+//! albedo ρ grow as (ρ/c)ⁿ while it survives with probability cⁿ, so the
+//! estimator's second moment is Σ (ρ²/c)ⁿ — **infinite variance for
+//! ρ > √c** (0.975 at c = 0.95). Measured in
+//! `tests/render_light_tracer_furnace.rs` (closed form 50 at ρ = 0.99):
+//! with the 0.95 cap the image mean came out 44.4 at 16 spp × 16
+//! replicates and 50.4 with one block at |z| = 5.6 at 4 spp — the erratic
+//! sample means and variances of a heavy tail; with 0.999 it passes. The cap
+//! only has to end walks of throughput ≈ 1 (mirrors, glass, ρ = 1 in a
+//! closed scene); 0.999 keeps the variance finite up to ρ ≈ 0.9995.
 //!
 //! # Sample dimensions
 //!
@@ -105,8 +118,9 @@ const MAX_ALIGNED_VERTICES: u32 = 64;
 /// Dimensions reserved for one light path.
 const PATH_DIMENSIONS: u32 = EMISSION_DIMENSIONS + VERTEX_DIMENSIONS * MAX_ALIGNED_VERTICES;
 
-/// Largest survival probability of Russian roulette (Mitsuba's 0.95).
-const MAX_SURVIVAL: f32 = 0.95;
+/// Largest survival probability of Russian roulette (see the module
+/// documentation for why not Mitsuba's 0.95).
+const MAX_SURVIVAL: f32 = 0.999;
 
 /// The light tracer (see the module documentation).
 #[derive(Clone, Copy, Debug)]
@@ -200,7 +214,7 @@ impl LightTracer {
             // Russian roulette.
             if cx.settings.rr && depth >= cx.settings.rr_depth {
                 let q = (beta.max_channel() / beta0).min(MAX_SURVIVAL);
-                if !(u.roulette < q) {
+                if u.roulette >= q {
                     return;
                 }
                 beta *= 1.0 / q;

@@ -26,9 +26,10 @@
 //!   freedom, two-sided p from Student's t
 //!   (`ember::analysis::student_t`);
 //! - the blocks agree when every p ≥ 1 − (1 − α)^(1/m) (Šidák for the m
-//!   blocks × channels compared, α = 1% family-wise), and the global
-//!   `Z = Σ(x̄ₐ − s·x̄_b) / √Σ(vₐ + s²·v_b)` per channel (the whole image's
-//!   bias) is within ±3. Blocks where both renders have zero variance and
+//!   blocks × channels compared, α = 1% family-wise), and the global Z
+//!   per channel — the same statistic for the sum of the block means, its
+//!   variance taken from the replicates' sums so that correlated blocks
+//!   count as such — is within ±3. Blocks where both renders have zero variance and
 //!   equal means (black sky, full shadow) are skipped; zero variance with
 //!   different means is a disagreement.
 #![allow(dead_code)]
@@ -61,6 +62,10 @@ pub struct RegionGrid {
 pub struct RegionEstimates {
     pub grid: RegionGrid,
     pub stats: Vec<[RunningStats; 3]>,
+    /// Per channel: the sum of the block means of each replicate (for the
+    /// global Z, whose variance must include the covariances of blocks:
+    /// one light path splats in many blocks).
+    pub total: [RunningStats; 3],
     /// Samples and splats rejected (NaN/∞/negative) over all replicates.
     pub rejected: u64,
 }
@@ -70,16 +75,40 @@ impl RegionEstimates {
         Self {
             grid,
             stats: vec![[RunningStats::new(); 3]; grid.columns * grid.rows],
+            total: [RunningStats::new(); 3],
             rejected: 0,
         }
     }
 
+    /// A known value in every block (a closed form): two identical
+    /// replicates, so its variance is 0.
+    pub fn constant(grid: RegionGrid, value: [f64; 3]) -> Self {
+        let mut out = Self::new(grid);
+        for stats in &mut out.stats {
+            for (s, v) in stats.iter_mut().zip(value) {
+                s.push(v);
+                s.push(v);
+            }
+        }
+        let blocks = out.stats.len() as f64;
+        for (t, v) in out.total.iter_mut().zip(value) {
+            t.push(blocks * v);
+            t.push(blocks * v);
+        }
+        out
+    }
+
     /// Adds one replicate: the block means of `img`.
     pub fn add_image(&mut self, img: &FilmImage) {
+        let mut sum = [0.0; 3];
         for (stats, means) in self.stats.iter_mut().zip(block_means(img, self.grid)) {
-            for (s, m) in stats.iter_mut().zip(means) {
+            for ((s, m), t) in stats.iter_mut().zip(means).zip(&mut sum) {
                 s.push(m);
+                *t += m;
             }
+        }
+        for (t, v) in self.total.iter_mut().zip(sum) {
+            t.push(v);
         }
     }
 
@@ -194,15 +223,11 @@ pub fn compare_regions(a: &RegionEstimates, b: &RegionEstimates, scale: f64) -> 
     let s2 = scale * scale;
     let mut z = Vec::with_capacity(a.stats.len());
     let (mut min_p, mut compared, mut max_abs_z) = (1.0f64, 0usize, 0.0f64);
-    let mut num = [0.0f64; 3];
-    let mut den = [0.0f64; 3];
     for (sa, sb) in a.stats.iter().zip(&b.stats) {
         let mut zs = [None; 3];
         for c in 0..3 {
             let (ma, mb) = (sa[c].mean(), scale * sb[c].mean());
             let (va, vb) = (sa[c].variance_of_mean(), s2 * sb[c].variance_of_mean());
-            num[c] += ma - mb;
-            den[c] += va + vb;
             let v = va + vb;
             if v <= 0.0 {
                 if ma != mb {
@@ -223,9 +248,11 @@ pub fn compare_regions(a: &RegionEstimates, b: &RegionEstimates, scale: f64) -> 
         z.push(zs);
     }
     let global_z = std::array::from_fn(|c| {
-        if den[c] > 0.0 {
-            num[c] / den[c].sqrt()
-        } else if num[c] == 0.0 {
+        let d = a.total[c].mean() - scale * b.total[c].mean();
+        let v = a.total[c].variance_of_mean() + s2 * b.total[c].variance_of_mean();
+        if v > 0.0 {
+            d / v.sqrt()
+        } else if d == 0.0 {
             0.0
         } else {
             f64::INFINITY
