@@ -391,3 +391,75 @@ fn emitters_seen_directly() {
     assert!(simple.overall_mean() > 0.0, "the light is in view");
     assert!(a.agrees(), "max_depth 1: {}", a.summary());
 }
+
+/// A 6 × 6 floor mesh whose vertex normals all lean 10° toward +x (or
+/// are absent, `lean = None`).
+fn leaning_floor_obj(lean: Option<f32>) -> String {
+    let mut obj = String::from("v -3 0 -3\nv 3 0 -3\nv 3 0 3\nv -3 0 3\n");
+    match lean {
+        Some(deg) => {
+            let (s, c) = deg.to_radians().sin_cos();
+            obj += &format!("vn {s} {c} 0\nf 1//1 4//1 3//1\nf 1//1 3//1 2//1\n");
+        }
+        None => obj += "f 1 4 3\nf 1 3 2\n",
+    }
+    obj
+}
+
+/// The point-light scene with the floor replaced by a mesh whose shading
+/// normals lean by `lean` degrees.
+fn leaning_floor_scene(name: &str, lean: Option<f32>) -> std::path::PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("light_tracer_{name}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("floor.obj"), leaning_floor_obj(lean)).unwrap();
+    let text = std::fs::read_to_string(scene_file("point")).unwrap();
+    let rectangle = "type = \"rectangle\"\nmaterial = \"floor\"\ntransform = { scale = 3, rotate = { axis = [1, 0, 0], degrees = -90 } }";
+    assert!(text.contains(rectangle), "point.toml's floor changed");
+    let text = text.replacen(
+        rectangle,
+        "type = \"mesh\"\nfile = \"floor.obj\"\nmaterial = \"floor\"",
+        1,
+    );
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Shading normals: a floor whose vertex normals lean 10° from the true
+/// normal, under a point light, seen and lit well above both horizons
+/// (so `Bsdf`'s tilt never acts). `simple` evaluates f·|ωi·ns| in radiance
+/// mode; the light tracer's adjoint carries Veach's correction
+/// |ωo·ns||ωi·ng|/(|ωo·ng||ωi·ns|) — the two agree only if it is right.
+/// Control: the same floor without vertex normals renders differently.
+#[test]
+fn shading_normals() {
+    let leaning = leaning_floor_scene("leaning_normals", Some(10.0));
+    check_light_type("leaning shading normals", &leaning);
+    let flat = estimate(
+        &leaning_floor_scene("flat_normals", None),
+        &[("spp", "4"), ("pass_spp", "4")],
+        &SimpleDirect,
+        5000,
+    );
+    let light = estimate(
+        &leaning,
+        &[("spp", "16"), ("pass_spp", "16")],
+        &LightTracer::default(),
+        6000,
+    );
+    let a = compare_regions(&flat, &light, 1.0);
+    eprintln!("flat floor vs leaning normals: {}", a.summary());
+    assert!(
+        !a.agrees(),
+        "the leaning normals change nothing: {}",
+        a.summary()
+    );
+}
+
+/// Glossy, anisotropic, textured and mixture BSDFs in importance mode:
+/// `scenes/materials.toml` at `max_depth = 2` (its delta materials are
+/// black for both integrators at that depth).
+#[test]
+fn glossy_materials() {
+    check_light_type("materials", &crate_path("scenes/materials.toml"));
+}
