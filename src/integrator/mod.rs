@@ -37,6 +37,7 @@
 mod debug;
 mod direct;
 mod estimate;
+mod light_tracer;
 mod path;
 mod simple;
 
@@ -45,6 +46,7 @@ use glam::{UVec2, Vec2};
 pub use debug::{AmbientOcclusion, DebugIntegrator, DebugKind};
 pub use direct::DirectLighting;
 pub use estimate::MisWeights;
+pub use light_tracer::LightTracer;
 pub use path::{PathTracer, RR_MAX_SURVIVAL, RR_MIN_SURVIVAL, SEGMENT_LIMIT, rr_survival};
 pub use simple::SimpleDirect;
 
@@ -62,7 +64,7 @@ pub const FIRST_INTEGRATOR_DIMENSION: u32 = FIRST_FREE_DIMENSION + 2;
 
 /// The integrator names `--integrator` and `integrator = "…"` accept.
 pub const NAMES: &[&str] = &[
-    "path", "direct", "simple", "albedo", "normal", "depth", "ao",
+    "path", "direct", "simple", "light", "albedo", "normal", "depth", "ao",
 ];
 
 /// The integrator used when none is named: the path tracer.
@@ -195,6 +197,7 @@ pub fn build(settings: &Settings) -> Result<Box<dyn Integrator>, crate::Error> {
         "path" => Box::new(PathTracer),
         "direct" => Box::new(DirectLighting),
         "simple" => Box::new(SimpleDirect),
+        "light" => Box::new(LightTracer::default()),
         "albedo" => Box::new(DebugIntegrator(DebugKind::Albedo)),
         "normal" => Box::new(DebugIntegrator(DebugKind::Normal)),
         "depth" => Box::new(DebugIntegrator(DebugKind::Depth)),
