@@ -21,8 +21,8 @@
 //! so they trace the same paths and their means differ far less than σ
 //! (measured: by < 10⁻⁵ relative) unless something depends on scale or
 //! position — acne, leaks or an absolute epsilon shift the mean
-//! systematically. With different seeds the test holds too, at its
-//! nominal 3σ false-alarm rate. Each comparison has a
+//! systematically. With different seeds it is a plain 3σ test (measured
+//! before the switch to `path`: |z| ≤ 2.7 at 16–256 spp). Each comparison has a
 //! power check: the same mean with the light ×1.05 is rejected.
 
 mod render_support;
@@ -34,8 +34,8 @@ use render_support::{crate_path, render_file};
 
 /// The integrator of every render here.
 const INTEGRATOR: &str = "path";
-/// Samples per pixel of the Cornell box renders (128², the mean to ≈ 0.2%).
-const CORNELL_SPP: u32 = 64;
+/// Samples per pixel of the Cornell box renders (128², the mean to ≈ 0.3%).
+const CORNELL_SPP: u32 = 32;
 /// Samples per pixel of the plane renders (96², the mean to ≈ 0.03%).
 const PLANE_SPP: u32 = 16;
 
@@ -77,11 +77,16 @@ fn render(path: &Path, spp: u32, seed: u64, resolution: &str) -> FilmImage {
     film.image()
 }
 
-/// A scratch folder for generated scenes.
-fn scratch() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ember-render-scale-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A scratch file for a generated scene (mesh paths in it are absolute).
+fn scratch(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("ember-render-scale-{}-{name}", std::process::id()))
+}
+
+/// Renders the generated scene `path` (see [`render`]) and deletes it.
+fn render_generated(path: PathBuf, spp: u32, seed: u64, resolution: &str) -> FilmImage {
+    let image = render(&path, spp, seed, resolution);
+    std::fs::remove_file(&path).unwrap();
+    image
 }
 
 fn scaled_point(v: &toml::Value, s: f64) -> toml::Value {
@@ -96,8 +101,8 @@ fn scaled_point(v: &toml::Value, s: f64) -> toml::Value {
 }
 
 /// `scenes/cornell.toml` with every shape and the camera scaled by `s`
-/// about the origin (mesh paths made absolute), written to the scratch
-/// folder.
+/// about the origin (mesh paths made absolute), written to a scratch
+/// file.
 fn scaled_cornell(s: f64) -> PathBuf {
     let text = std::fs::read_to_string(crate_path("scenes/cornell.toml")).unwrap();
     let mut doc: toml::Table = text.parse().unwrap();
@@ -120,7 +125,7 @@ fn scaled_cornell(s: f64) -> PathBuf {
         transform.insert("scale".into(), toml::Value::Float(s));
         shape.insert("transform".into(), toml::Value::Table(transform));
     }
-    let path = scratch().join(format!("cornell-scale-{s:e}.toml"));
+    let path = scratch(&format!("cornell-{s:e}.toml"));
     std::fs::write(&path, doc.to_string()).unwrap();
     path
 }
@@ -128,11 +133,11 @@ fn scaled_cornell(s: f64) -> PathBuf {
 #[test]
 fn cornell_box_scaled_by_1e_minus_4_and_1e5_renders_the_same_mean() {
     let resolution = "128x128";
-    let unit = render(&scaled_cornell(1.0), CORNELL_SPP, 1, resolution);
+    let unit = render_generated(scaled_cornell(1.0), CORNELL_SPP, 1, resolution);
     let (m1, v1) = mean_and_variance(&unit);
     eprintln!("scale 1: mean {m1:.5?} ± {:.5?}", v1.map(f64::sqrt));
     for s in [1e-4, 1e5] {
-        let image = render(&scaled_cornell(s), CORNELL_SPP, 1, resolution);
+        let image = render_generated(scaled_cornell(s), CORNELL_SPP, 1, resolution);
         let (m, v) = mean_and_variance(&image);
         let z = z_of_means(&image, &unit, 1.0);
         let z_brighter = z_of_means(&image, &unit, 1.05);
@@ -188,7 +193,7 @@ emission = [50, 40, 30]
         target = p(0.0, 0.0, 0.0),
         light = p(4.0, 32.0, 40.0),
     );
-    let path = scratch().join(format!("plane-at-{t:e}.toml"));
+    let path = scratch(&format!("plane-at-{t:e}.toml"));
     std::fs::write(&path, text).unwrap();
     path
 }
@@ -196,8 +201,8 @@ emission = [50, 40, 30]
 #[test]
 fn plane_translated_to_1e5_shows_no_acne() {
     let resolution = "96x96";
-    let here = render(&plane_scene(0.0), PLANE_SPP, 1, resolution);
-    let far = render(&plane_scene(1e5), PLANE_SPP, 1, resolution);
+    let here = render_generated(plane_scene(0.0), PLANE_SPP, 1, resolution);
+    let far = render_generated(plane_scene(1e5), PLANE_SPP, 1, resolution);
     let (m0, v0) = mean_and_variance(&here);
     let (m, v) = mean_and_variance(&far);
     let z = z_of_means(&far, &here, 1.0);

@@ -15,7 +15,7 @@ use ember::integrator::{Integrator, LiSample, SimpleDirect, TraceContext};
 use render_support::{crate_path, render_file};
 
 /// The integrators every bundled scene is rendered with.
-const INTEGRATORS: &[&str] = &["simple", "path"];
+const INTEGRATORS: &[&str] = &["simple", "direct", "path", "light"];
 
 fn scene_files() -> Vec<PathBuf> {
     let mut files = Vec::new();
