@@ -20,6 +20,10 @@ fn options(a: &str, b: &str) -> CompareOptions {
             ("spp".into(), "16".into()),
             ("threads".into(), "2".into()),
             ("resolution".into(), "128x128".into()),
+            // The t-based tail check below assumes near-normal pass means;
+            // the path tracer's heavy-tailed samples (16 passes of 1 spp)
+            // break it, so this backend test keeps the direct integrator.
+            ("integrator".into(), "simple".into()),
         ],
         a: parse_pairs(a).unwrap(),
         b: parse_pairs(b).unwrap(),

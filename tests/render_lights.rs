@@ -34,6 +34,9 @@ fn render_scene(name: &str) -> (Scene, Box<dyn Accel>, FilmImage, u64) {
         ("sampler", "independent"),
         ("seed", "5"),
         ("accel", "bvh"),
+        // The closed forms are direct light: two segments (the default
+        // path tracer would add the light the occluders reflect).
+        ("max_depth", "2"),
     ]
     .iter()
     .map(|(k, v)| (k.to_string(), v.to_string()))
