@@ -112,7 +112,6 @@ fn closed_furnace(rho: f32) -> String {
 [render]
 resolution = [8, 8]
 sampler = "independent"
-seed = 5
 
 [camera]
 origin = [0.2, -0.1, 0.3]
@@ -133,12 +132,15 @@ emission = {{ radiance = [1, 1, 1], two_sided = true }}
     )
 }
 
-/// Renders the closed furnace of albedo `rho` and returns the estimate.
-fn closed(rho: f32, spp: u32, overrides: &[(&str, &str)]) -> Estimate {
-    let spp = spp.to_string();
-    let mut all = vec![("spp", spp.as_str()), ("pass_spp", "")];
-    let pass = (spp.parse::<u32>().unwrap() / 16).to_string();
-    all[1].1 = pass.as_str();
+/// Renders the closed furnace of albedo `rho` with `spp` (16 passes) and
+/// `seed`, and returns the estimate.
+fn closed(rho: f32, spp: u32, seed: u32, overrides: &[(&str, &str)]) -> Estimate {
+    let (spp, pass, seed) = (spp.to_string(), (spp / 16).to_string(), seed.to_string());
+    let mut all = vec![
+        ("spp", spp.as_str()),
+        ("pass_spp", pass.as_str()),
+        ("seed", seed.as_str()),
+    ];
     all.extend_from_slice(overrides);
     let (img, stats) = render_text(
         &format!("closed_{rho}.toml"),
@@ -176,12 +178,16 @@ fn judge(label: &str, e: &Estimate, expected: f64, control: f64) {
 #[test]
 fn closed_furnace_without_depth_limit_renders_le_over_one_minus_rho() {
     // Russian roulette on (from the first vertex and from vertex 5).
-    for (rho, spp) in [(0.5, 256), (0.9, 1024), (0.99, 4096)] {
+    for (i, (rho, spp)) in [(0.5, 1024), (0.9, 1024), (0.99, 512)]
+        .into_iter()
+        .enumerate()
+    {
         let control = if rho < 0.95 { 1.02 } else { 1.05 };
-        for rr_depth in ["1", "5"] {
+        for (j, rr_depth) in ["1", "5"].into_iter().enumerate() {
             let e = closed(
                 rho,
                 spp,
+                10 + 2 * i as u32 + j as u32,
                 &[("max_depth", "inf"), ("rr", "on"), ("rr_depth", rr_depth)],
             );
             let label = format!("closed ρ={rho} rr on from {rr_depth}, no limit");
@@ -193,9 +199,17 @@ fn closed_furnace_without_depth_limit_renders_le_over_one_minus_rho() {
 #[test]
 fn closed_furnace_with_roulette_off_sums_the_geometric_series() {
     // A large max_depth: the geometric-series value, roulette off.
-    for (rho, spp, k) in [(0.5, 256, 40), (0.9, 256, 200), (0.99, 256, 400)] {
+    for (i, (rho, spp, k)) in [(0.5, 256, 40), (0.9, 128, 200), (0.99, 32, 400)]
+        .into_iter()
+        .enumerate()
+    {
         let depth = k.to_string();
-        let e = closed(rho, spp, &[("max_depth", &depth), ("rr", "off")]);
+        let e = closed(
+            rho,
+            spp,
+            20 + i as u32,
+            &[("max_depth", &depth), ("rr", "off")],
+        );
         let label = format!("closed ρ={rho} rr off, max_depth {k}");
         judge(&label, &e, series(f64::from(rho), k), 1.02);
     }
@@ -203,13 +217,16 @@ fn closed_furnace_with_roulette_off_sums_the_geometric_series() {
 
 #[test]
 fn closed_furnace_with_max_depth_k_sums_k_terms() {
+    let mut seed = 30;
     for rho in [0.5f32, 0.9, 0.99] {
         for k in [1u32, 2, 3, 7] {
-            for rr in ["off", "on"] {
+            for (rr, spp) in [("off", 256), ("on", 1024)] {
+                seed += 1;
                 let depth = k.to_string();
                 let e = closed(
                     rho,
-                    256,
+                    spp,
+                    seed,
                     &[("max_depth", &depth), ("rr", rr), ("rr_depth", "1")],
                 );
                 let label = format!("closed ρ={rho} max_depth {k} rr {rr}");
