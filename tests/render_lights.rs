@@ -34,8 +34,8 @@ fn render_scene(name: &str) -> (Scene, Box<dyn Accel>, FilmImage, u64) {
         ("sampler", "independent"),
         ("seed", "5"),
         ("accel", "bvh"),
-        // The closed forms are direct light; the default integrator is
-        // `path`, so paths stop after two segments.
+        // The closed forms are direct light: two segments (the default
+        // path tracer would add the light the occluders reflect).
         ("max_depth", "2"),
     ]
     .iter()
