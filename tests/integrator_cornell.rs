@@ -1,6 +1,6 @@
 //! The path tracer on the classic Cornell box (`scenes/cornell.toml`, the
 //! translation of the references' `cbox_classic`) agrees with Mitsuba
-//! 3.9.1's path tracer (`../shared/references/cbox_classic/reference.exr`,
+//! 3.9.1's path tracer (`tests/data/references/cbox_classic/reference.exr`,
 //! 12288 spp, with its per-pixel variance) by the references' global bias
 //! statistic Z = Σ(t − r) / √Σ(var_t + var_r), |Z| < 4 per channel. Two
 //! negative controls must fail: the render with the light ×1.05, and
@@ -8,9 +8,8 @@
 //! Both renderers count `max_depth` in segments (8 here); their Russian
 //! roulette differs (ember: survival clamp(β·η², 0.05, 0.999); Mitsuba:
 //! min(β·η², 0.95)), which changes the variance, not the mean.
-//!
-//! Needs `EMBER_ASSETS` at build time (the references live beside the
-//! assets).
+//! (`tests/render_references.rs` also checks the per-channel mean ratio
+//! at 64 spp.)
 
 mod integrator_support;
 
@@ -21,14 +20,7 @@ use ember::film::exr::read_exr;
 use integrator_support::{crate_path, render_file};
 
 fn reference_dir() -> PathBuf {
-    let assets = option_env!("EMBER_ASSETS").unwrap_or("../shared/assets");
-    let p = PathBuf::from(assets);
-    let p = if p.is_absolute() {
-        p
-    } else {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(p)
-    };
-    p.join("../references/cbox_classic")
+    crate_path("tests/data/references/cbox_classic")
 }
 
 /// Per-channel Z of `s·t` (variance `s²·vt`) against `r` (variance `vr`).
@@ -44,10 +36,6 @@ fn z(t: &[Rgb], vt: &[Rgb], r: &[Rgb], vr: &[Rgb], s: f64) -> [f64; 3] {
 }
 
 #[test]
-#[cfg_attr(
-    not(ember_assets),
-    ignore = "needs EMBER_ASSETS (the shared references beside the assets)"
-)]
 fn path_tracer_matches_mitsuba_on_the_cornell_box() {
     let dir = reference_dir();
     let reference = read_exr(&dir.join("reference.exr")).expect("reference.exr");
