@@ -1,17 +1,13 @@
 //! Every bundled scene (`scenes/*.toml`, `scenes/lights/*.toml`) renders a
 //! few samples per pixel with every integrator in [`INTEGRATORS`], with
-//! zero rejected samples and a finite image with some light in it; and an
-//! integrator forced to return NaN, ∞ or a negative value on some pixels
-//! has exactly those samples rejected and counted, and leaves a finite
-//! image (so zero rejected samples above means none occurred).
+//! zero rejected samples and a finite image with some light in it. That
+//! a NaN or ∞ sample would be counted is checked by forcing one
+//! (`tests/integrator_strategies.rs`, `non_finite_samples_are_rejected_and_counted`).
 
 mod render_support;
 
 use std::path::PathBuf;
 
-use ember::color::Rgb;
-use ember::geometry::Ray;
-use ember::integrator::{Integrator, LiSample, SimpleDirect, TraceContext};
 use render_support::{crate_path, render_file};
 
 /// The integrators every bundled scene is rendered with.
@@ -56,43 +52,4 @@ fn every_bundled_scene_renders_with_zero_rejected_samples() {
             );
         }
     }
-}
-
-/// `simple`, except that pixel column 0 returns NaN, column 1 +∞ and
-/// column 2 a negative value in one channel.
-struct Poisoned;
-
-impl Integrator for Poisoned {
-    fn name(&self) -> &'static str {
-        "poisoned"
-    }
-
-    fn li(&self, ray: &Ray, cx: &mut TraceContext<'_>) -> LiSample {
-        let mut s = SimpleDirect.li(ray, cx);
-        match cx.pixel.x {
-            0 => s.l = Rgb::new(f32::NAN, s.l.g, s.l.b),
-            1 => s.l = Rgb::new(s.l.r, f32::INFINITY, s.l.b),
-            2 => s.l = Rgb::new(s.l.r, s.l.g, -1.0),
-            _ => {}
-        }
-        s
-    }
-}
-
-#[test]
-fn nan_infinite_and_negative_samples_are_rejected_and_counted() {
-    let (w, h, spp) = (16u64, 8u64, 4u64);
-    let overrides = [("resolution", "16x8"), ("spp", "4"), ("seed", "3")];
-    let (_, film, stats) = render_file(
-        &crate_path("scenes/cornell.toml"),
-        &overrides,
-        Some(&Poisoned),
-    );
-    assert_eq!(stats.samples, w * h * spp);
-    assert_eq!(stats.rejected, 3 * h * spp, "three poisoned columns");
-    let img = film.image();
-    assert!(img.rgb.iter().all(|c| c.is_finite()));
-    // The rest of the image is untouched: a clean render has no rejects.
-    let (_, _, clean) = render_file(&crate_path("scenes/cornell.toml"), &overrides, None);
-    assert_eq!(clean.rejected, 0);
 }
