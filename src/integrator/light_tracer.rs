@@ -1,7 +1,8 @@
 //! `light`: a light (particle) tracer — paths start on the lights and every
-//! surface vertex is connected to the camera (PBRT 4e §16.3 "Light
-//! tracing"; PBRT 3e §16.1; Veach 1997, §10.2 with t = 1, "particle
-//! tracing").
+//! surface vertex is connected to the camera: the t = 1 strategy of
+//! bidirectional path tracing (Veach 1997, ch. 10; PBRT 3e §16.1 for the
+//! camera's importance W_e and §16.3 for the connection; pbrt-v4's
+//! `LightPathIntegrator`).
 //!
 //! # The estimator
 //!

@@ -3,7 +3,21 @@
 //! renders, compared by Welch's t per block and channel.
 //!
 //! Include it with
-//! `#[path = "render_support/regions.rs"] mod regions;`.
+//! `#[path = "render_support/regions.rs"] mod regions;` and use it as
+//!
+//! ```text
+//! let (scene, accel) = prepare_scene(path, &overrides, &mut Warnings::new())?;
+//! let a = replicate(&scene, accel.as_ref(), &path_tracer, GRID, 0..16);
+//! let b = replicate(&scene, accel.as_ref(), &LightTracer::default(), GRID, 100..116);
+//! assert_eq!(a.rejected + b.rejected, 0);
+//! let agreement = compare_regions(&a, &b, 1.0);
+//! assert!(agreement.agrees(), "{}", agreement.summary());
+//! assert!(!compare_regions(&a, &b, 1.05).agrees()); // the negative control
+//! ```
+//!
+//! (`RegionEstimates::constant` stands for a closed form.) Each replicate
+//! is one render of the scene's settings with its own seed: put
+//! `spp = pass_spp` in the overrides to make it one pass.
 //!
 //! # Why replicates, not the film's per-pixel variance
 //!
