@@ -227,8 +227,8 @@ impl LightTracer {
     }
 }
 
-/// Splats the connection of the light-path vertex `it` (throughput `beta`
-/// [W]) to a lens point chosen by `u_lens`, if the camera sees it.
+/// Splats the connection of the light-path vertex `it` (throughput `beta`,
+/// in W) to a lens point chosen by `u_lens`, if the camera sees it.
 fn connect_to_camera(
     it: &Interaction,
     bsdf: &Bsdf,
