@@ -550,6 +550,7 @@ mod tests {
             ("strategy", "balance"),
             ("light_samples", "2"),
             ("bsdf_samples", "0"),
+            ("light_selection", "uniform"),
             ("accel", "bvh"),
             ("threads", "2"),
             ("time_limit", "1.5"),
