@@ -71,22 +71,20 @@
 //! # Russian roulette
 //!
 //! With `rr` on, from the `rr_depth`-th surface vertex on the walk survives
-//! each scattering with probability `q = min(max(β)/max(β₀), 0.999)` —
-//! the throughput relative to the emitted particle's (flux-valued
-//! throughput normalized), and `β ← β/q`; unbiased for any `q > 0`. After
-//! one roulette the relative throughput is 1, so later ones survive with
-//! the albedo and keep the weight at 1 (pbrt-v4's rule).
-//!
-//! The cap is not Mitsuba's 0.95: a cap c makes the weight of a walk over
-//! albedo ρ grow as (ρ/c)ⁿ while it survives with probability cⁿ, so the
-//! estimator's second moment is Σ (ρ²/c)ⁿ — **infinite variance for
-//! ρ > √c** (0.975 at c = 0.95). Measured in
-//! `tests/render_light_tracer_furnace.rs` (closed form 50 at ρ = 0.99):
-//! with the 0.95 cap the image mean came out 44.4 at 16 spp × 16
-//! replicates and 50.4 with one block at |z| = 5.6 at 4 spp — the erratic
-//! sample means and variances of a heavy tail; with 0.999 it passes. The cap
-//! only has to end walks of throughput ≈ 1 (mirrors, glass, ρ = 1 in a
-//! closed scene); 0.999 keeps the variance finite up to ρ ≈ 0.9995.
+//! each scattering with the path tracer's probability
+//! [`super::rr_survival`] of the throughput *relative to the emitted
+//! particle's*, `q = clamp(max(β)/max(β₀), 0.05, 0.999)` (β is a flux here,
+//! not a dimensionless weight), and `β ← β/q`; unbiased for any `q > 0`.
+//! No η² scale is needed: importance is not scaled at refraction. The
+//! 0.999 cap (not Mitsuba's 0.95) keeps the variance finite for albedos up
+//! to ≈ 0.9995: a cap c makes the weights grow as (ρ/c)ⁿ while walks
+//! survive with cⁿ, so the second moment Σ (ρ²/c)ⁿ is infinite for
+//! ρ > √c. Measured on the closed furnace
+//! (`tests/render_light_tracer_furnace.rs`, closed form 50 at ρ = 0.99):
+//! with a 0.95 cap the image mean came out 44.4 at 16 spp × 16 replicates,
+//! and 50.4 with one block at |z| = 5.6 at 4 spp — the erratic means and
+//! variances of a heavy tail; with 0.999 it passes. `max_depth = inf` is
+//! capped at [`super::SEGMENT_LIMIT`] segments, as in the path tracer.
 //!
 //! # Sample dimensions
 //!
@@ -100,7 +98,10 @@
 
 use glam::Vec2;
 
-use super::{FIRST_INTEGRATOR_DIMENSION, Integrator, LiSample, RayKind, TraceContext};
+use super::{
+    FIRST_INTEGRATOR_DIMENSION, Integrator, LiSample, RayKind, SEGMENT_LIMIT, TraceContext,
+    rr_survival,
+};
 use crate::bxdf::{Bsdf, TransportMode};
 use crate::color::Rgb;
 use crate::film::Aovs;
@@ -118,10 +119,6 @@ const MAX_ALIGNED_VERTICES: u32 = 64;
 
 /// Dimensions reserved for one light path.
 const PATH_DIMENSIONS: u32 = EMISSION_DIMENSIONS + VERTEX_DIMENSIONS * MAX_ALIGNED_VERTICES;
-
-/// Largest survival probability of Russian roulette (see the module
-/// documentation for why not Mitsuba's 0.95).
-const MAX_SURVIVAL: f32 = 0.999;
 
 /// The light tracer (see the module documentation).
 #[derive(Clone, Copy, Debug)]
@@ -166,7 +163,7 @@ impl LightTracer {
 
     /// Traces one light path and splats its camera connections.
     fn trace_path(&self, cx: &mut TraceContext<'_>) {
-        let max_depth = cx.settings.max_depth;
+        let max_depth = cx.settings.max_depth.min(SEGMENT_LIMIT);
         let u_pick = cx.sampler.next_1d();
         let u_pos = cx.sampler.next_2d();
         let u_dir = cx.sampler.next_2d();
@@ -182,7 +179,11 @@ impl LightTracer {
         };
         let mut beta = emitted.beta() * (1.0 / chosen.pmf);
         let beta0 = beta.max_channel();
-        if !(beta0 > 0.0 && beta.is_finite()) {
+        if !beta.is_finite() {
+            count_non_finite(beta, cx);
+            return;
+        }
+        if beta0 <= 0.0 {
             return;
         }
         let mut ray = emitted.ray;
@@ -209,22 +210,31 @@ impl LightTracer {
                 return;
             };
             beta *= bs.weight();
+            if !beta.is_finite() {
+                count_non_finite(beta, cx);
+                return;
+            }
             if beta.is_black() {
                 return;
             }
             // Russian roulette.
             if cx.settings.rr && depth >= cx.settings.rr_depth {
-                let q = (beta.max_channel() / beta0).min(MAX_SURVIVAL);
+                let q = rr_survival(beta, 1.0 / beta0);
                 if u.roulette >= q {
                     return;
                 }
                 beta *= 1.0 / q;
             }
-            debug_assert!(beta.is_finite(), "light path throughput {beta:?}");
             ray = it.spawn_ray(bs.wi);
             depth += 1;
         }
     }
+}
+
+/// A non-finite throughput ends the walk and is splatted so that the film
+/// rejects and counts it (`RenderStats::rejected`), never silently lost.
+fn count_non_finite(beta: Rgb, cx: &mut TraceContext<'_>) {
+    cx.splat(Vec2::ZERO, beta);
 }
 
 /// Splats the connection of the light-path vertex `it` (throughput `beta`,
