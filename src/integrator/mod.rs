@@ -64,7 +64,7 @@ pub const FIRST_INTEGRATOR_DIMENSION: u32 = FIRST_FREE_DIMENSION + 2;
 
 /// The integrator names `--integrator` and `integrator = "…"` accept.
 pub const NAMES: &[&str] = &[
-    "path", "direct", "simple", "light", "albedo", "normal", "depth", "ao",
+    "path", "direct", "light", "simple", "albedo", "normal", "depth", "ao",
 ];
 
 /// The integrator used when none is named: the path tracer.
