@@ -1,6 +1,6 @@
 //! `converge` on an analytic scene: a spherical area light over a diffuse
 //! plane (`scenes/light_sphere.toml`) against its closed form
-//! (`../shared/references/light_sphere/analytic.exr`, exact where
+//! (`tests/data/references/light_sphere/analytic.exr`, exact where
 //! `analytic_mask.exr` is set, E = π L R² cos α / d²).
 //!
 //! - The RMSE `converge` reports equals the RMSE computed here from the

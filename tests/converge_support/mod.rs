@@ -12,17 +12,10 @@ pub fn crate_path(relative: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(relative)
 }
 
-/// `../shared/references` (beside `EMBER_ASSETS`, as in
-/// `tests/render_references.rs`).
+/// The Mitsuba 3 references copied into `tests/data/references` (see its
+/// README), so these tests run on a fresh clone.
 pub fn references() -> PathBuf {
-    let assets = option_env!("EMBER_ASSETS").unwrap_or("../shared/assets");
-    let p = PathBuf::from(assets);
-    let p = if p.is_absolute() {
-        p
-    } else {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(p)
-    };
-    p.join("../references")
+    crate_path("tests/data/references")
 }
 
 /// An empty scratch directory named `name` under Cargo's test tmpdir.
