@@ -9,7 +9,8 @@
 //! out of the agreement test.) Also: `direct` and
 //! `path` with max_depth 2 agree (the same estimand; the same random
 //! numbers give the same image), `path` with max_depth 1 is the emission
-//! the camera sees, and a NaN sample is rejected and counted.
+//! the camera sees, `path`'s four strategies agree on the Cornell box, and
+//! a NaN sample is rejected and counted.
 
 mod integrator_support;
 
@@ -233,6 +234,33 @@ fn path_with_two_segments_is_direct_lighting() {
     let z = worst_z(&direct, &full);
     eprintln!("direct vs path (max_depth 8): largest |z| = {z:.2}");
     assert!(z > 4.0);
+}
+
+#[test]
+fn path_strategies_agree_on_the_cornell_box() {
+    let images: Vec<FilmImage> = STRATEGIES
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let seed = (40 + i).to_string();
+            render_cornell(&[("integrator", "path"), ("strategy", s), ("seed", &seed)])
+        })
+        .collect();
+    let blocks: Vec<Vec<Estimate>> = images.iter().map(|img| regions(img, 4, 4)).collect();
+    for i in 0..3 {
+        let z = worst_z(&blocks[i], &blocks[3]);
+        eprintln!(
+            "path {} vs power: largest |z| = {z:.2}, total variance {:.4e} (power {:.4e})",
+            STRATEGIES[i],
+            total_variance(&images[i]),
+            total_variance(&images[3])
+        );
+        assert!(
+            z < 4.0,
+            "path {} disagrees with power: |z| = {z}",
+            STRATEGIES[i]
+        );
+    }
 }
 
 /// What the camera sees directly: emission or the environment.

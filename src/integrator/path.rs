@@ -91,7 +91,8 @@ struct Previous {
 }
 
 /// The survival probability of a path with throughput `beta` and
-/// refraction scale `eta_scale` (module doc); NaN for a NaN throughput.
+/// refraction scale `eta_scale` (module doc). The integrator ends a path
+/// whose throughput is not finite before it asks.
 pub fn rr_survival(beta: Rgb, eta_scale: f32) -> f32 {
     (beta * eta_scale)
         .max_channel()
