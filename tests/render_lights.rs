@@ -34,9 +34,9 @@ fn render_scene(name: &str) -> (Scene, Box<dyn Accel>, FilmImage, u64) {
         ("sampler", "independent"),
         ("seed", "5"),
         ("accel", "bvh"),
-        // The closed forms are direct light: two segments (the default
-        // path tracer would add the light the occluders reflect).
-        ("max_depth", "2"),
+        // The closed forms are direct light only; `path` (now the default)
+        // adds the light the occluder and the floor reflect.
+        ("integrator", "simple"),
     ]
     .iter()
     .map(|(k, v)| (k.to_string(), v.to_string()))
