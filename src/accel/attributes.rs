@@ -49,12 +49,14 @@ pub struct SurfaceHit {
 impl SurfaceHit {
     /// A ray leaving the surface in direction `w` that cannot re-hit it
     /// ([`spawn::spawn_ray`]).
+    #[inline]
     pub fn spawn_ray(&self, w: Vec3) -> Ray {
         spawn::spawn_ray(self.p, self.p_error, self.ng, w)
     }
 
     /// A shadow ray from the surface toward `target`
     /// ([`spawn::spawn_ray_to_point`]).
+    #[inline]
     pub fn spawn_ray_to(&self, target: Vec3) -> Ray {
         spawn::spawn_ray_to_point(self.p, self.p_error, self.ng, target)
     }
@@ -149,6 +151,7 @@ pub fn surface_hit(geometry: &PreparedGeometry, ray: &Ray, hit: &Hit) -> Surface
 
 /// `v / |v|`, scaled first so that tiny or huge vectors neither underflow
 /// nor overflow in `|v|²`.
+#[inline]
 fn robust_normalize(v: Vec3) -> Vec3 {
     let m = v.abs().max_element();
     if m > 0.0 && m.is_finite() {

@@ -92,6 +92,7 @@ pub struct BsdfSample {
 
 impl BsdfSample {
     /// The throughput factor f_cos / pdf.
+    #[inline]
     pub fn weight(&self) -> Rgb {
         if self.pdf > 0.0 {
             self.f_cos * (1.0 / self.pdf)
@@ -132,6 +133,7 @@ impl Bsdf {
     /// axis (anisotropic lobes: αₓ, eₓ along it; e.g. ∂p/∂u), and the
     /// sidedness. Normals need not be unit; a zero or non-finite `ns` is
     /// replaced by `ng`, and `ns` is flipped to `ng`'s side.
+    #[inline]
     pub fn new(
         bxdf: Bxdf,
         ns: Vec3,
@@ -169,11 +171,13 @@ impl Bsdf {
     }
 
     /// The kinds of scattering the BxDF can produce.
+    #[inline]
     pub fn flags(&self) -> BxdfFlags {
         self.bxdf.flags()
     }
 
     /// Whether light sampling and MIS apply (a diffuse or glossy part).
+    #[inline]
     pub fn has_non_specular(&self) -> bool {
         self.bxdf.has_non_specular()
     }
@@ -189,6 +193,7 @@ impl Bsdf {
         self.local(wo).map(|l| l.frame.n * l.go.signum())
     }
 
+    #[inline]
     fn local(&self, wo: Vec3) -> Option<Local> {
         let go = wo.dot(self.ng);
         if !go.is_finite() || go == 0.0 {
@@ -227,6 +232,7 @@ impl Bsdf {
     /// The geometric-side test for a local pair, and the cosine factor:
     /// |wi_l.z| in radiance mode, |wo_l.z||wi·ng|/|wo·ng| in importance
     /// mode. 0 when the sides disagree.
+    #[inline]
     fn cos_factor(local: &Local, wi_local: Vec3, gi: f32, mode: TransportMode) -> f32 {
         if gi == 0.0 || wi_local.z == 0.0 || !gi.is_finite() {
             return 0.0;
@@ -244,6 +250,7 @@ impl Bsdf {
 
     /// f(ωo, ωi)·|ωi·ns| in radiance mode (the adjoint, corrected, in
     /// importance mode), world directions; 0 for delta lobes.
+    #[inline]
     pub fn eval_cos(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> Rgb {
         let Some(local) = self.local(wo) else {
             return Rgb::BLACK;
@@ -257,6 +264,7 @@ impl Bsdf {
     }
 
     /// The density of [`Bsdf::sample`] per steradian of world `wi`.
+    #[inline]
     pub fn pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> f32 {
         let Some(local) = self.local(wo) else {
             return 0.0;
@@ -271,6 +279,7 @@ impl Bsdf {
     /// Samples ωi for `wo` (world), `uc` and `u` as for [`Bxdf::sample`].
     /// None where the BxDF gives no sample or the geometric-side test
     /// rejects it.
+    #[inline]
     pub fn sample(&self, wo: Vec3, uc: f32, u: Vec2, mode: TransportMode) -> Option<BsdfSample> {
         let local = self.local(wo)?;
         let s = self.bxdf.sample(local.wo, uc, u, mode)?;
@@ -294,6 +303,7 @@ impl Bsdf {
 /// about it is at least m = ½ min(wo·ng, 0.02) above the surface; else the
 /// first normal on the arc from ns to ng that satisfies both (bisection,
 /// 24 steps: the arc parameter to 6·10⁻⁸).
+#[inline]
 fn tilt(ns: Vec3, ng: Vec3, wo: Vec3) -> Vec3 {
     let go = wo.dot(ng);
     let margin = 0.5 * go.min(0.02);

@@ -29,6 +29,7 @@ impl Lambert {
     }
 
     /// ρ/π for `wo`, `wi` on the same side; 0 otherwise.
+    #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3, _mode: TransportMode) -> Rgb {
         if same_hemisphere(wo, wi) {
             self.reflectance * FRAC_1_PI
@@ -38,6 +39,7 @@ impl Lambert {
     }
 
     /// A cosine-weighted direction on the side of `wo`.
+    #[inline]
     pub fn sample(&self, wo: Vec3, _uc: f32, u: Vec2, _mode: TransportMode) -> Option<BxdfSample> {
         if wo.z == 0.0 {
             return None;
@@ -59,6 +61,7 @@ impl Lambert {
     }
 
     /// |cos θi|/π on the side of `wo`.
+    #[inline]
     pub fn pdf(&self, wo: Vec3, wi: Vec3, _mode: TransportMode) -> f32 {
         if same_hemisphere(wo, wi) {
             cosine_hemisphere_pdf(wi.z.abs())

@@ -358,16 +358,19 @@ macro_rules! dispatch {
 
 impl Lobe {
     /// f(wo, wi) in sr⁻¹, without the cosine; 0 for delta lobes.
+    #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> Rgb {
         dispatch!(self, l => l.eval(wo, wi, mode))
     }
 
     /// Samples `wi` given `wo` (see the module doc).
+    #[inline]
     pub fn sample(&self, wo: Vec3, uc: f32, u: Vec2, mode: TransportMode) -> Option<BxdfSample> {
         dispatch!(self, l => l.sample(wo, uc, u, mode))
     }
 
     /// Density of [`Lobe::sample`] per steradian of `wi`; 0 for delta lobes.
+    #[inline]
     pub fn pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> f32 {
         dispatch!(self, l => l.pdf(wo, wi, mode))
     }

@@ -19,6 +19,7 @@ impl Frame {
     /// of Duff et al., "Building an Orthonormal Basis, Revisited", JCGT 6(1),
     /// 2017 (Listing 3); continuous except across `n.z = 0` sign changes and
     /// accurate for `n` near `−z`, unlike Frisvad 2012.
+    #[inline]
     pub fn from_normal(n: Vec3) -> Self {
         let sign = 1.0f32.copysign(n.z);
         let a = -1.0 / (sign + n.z);

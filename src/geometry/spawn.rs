@@ -27,6 +27,7 @@ pub const SHADOW_EPSILON: f32 = 1.0e-4;
 /// Unlike pbrt, the final one-float step is taken by the sign of the normal
 /// component rather than of the offset, so a zero error bound (a hit exactly
 /// at a vertex at the origin) still moves the origin off the surface.
+#[inline]
 pub fn offset_ray_origin(p: Vec3, p_error: Vec3, ng: Vec3, w: Vec3) -> Vec3 {
     let d = ng.abs().dot(p_error);
     let side = if w.dot(ng) < 0.0 { -ng } else { ng };
@@ -44,6 +45,7 @@ pub fn offset_ray_origin(p: Vec3, p_error: Vec3, ng: Vec3, w: Vec3) -> Vec3 {
 
 /// A ray leaving the surface point `(p, p_error, ng)` in direction `w`, over
 /// `[0, ∞)`.
+#[inline]
 pub fn spawn_ray(p: Vec3, p_error: Vec3, ng: Vec3, w: Vec3) -> Ray {
     Ray::new(offset_ray_origin(p, p_error, ng, w), w)
 }
@@ -52,6 +54,7 @@ pub fn spawn_ray(p: Vec3, p_error: Vec3, ng: Vec3, w: Vec3) -> Ray {
 /// `target`, with `d = target − origin` and `t` in `[0, 1 − SHADOW_EPSILON]`
 /// (pbrt-v4's `SpawnRayTo`): occlusion of this ray means something lies
 /// between the two points.
+#[inline]
 pub fn spawn_ray_to_point(p: Vec3, p_error: Vec3, ng: Vec3, target: Vec3) -> Ray {
     let o = offset_ray_origin(p, p_error, ng, target - p);
     Ray::segment(o, target - o, 0.0, 1.0 - SHADOW_EPSILON)
@@ -60,6 +63,7 @@ pub fn spawn_ray_to_point(p: Vec3, p_error: Vec3, ng: Vec3, target: Vec3) -> Ray
 /// A ray between two surface points, each offset off its own surface toward
 /// the other (pbrt-v4's two-sided `SpawnRayTo`), `t` in
 /// `[0, 1 − SHADOW_EPSILON]`. `from` and `to` are `(p, p_error, ng)`.
+#[inline]
 pub fn spawn_ray_between(from: (Vec3, Vec3, Vec3), to: (Vec3, Vec3, Vec3)) -> Ray {
     let o = offset_ray_origin(from.0, from.1, from.2, to.0 - from.0);
     let target = offset_ray_origin(to.0, to.1, to.2, o - to.0);

@@ -183,12 +183,14 @@ impl AreaLight {
     }
 
     /// Uniform point on triangle k; with its error bound.
+    #[inline]
     fn point_on(&self, k: usize, u: Vec2) -> (Vec3, Vec3) {
         self.point_at(k, sample_uniform_triangle(u))
     }
 
     /// The point of triangle k with barycentrics b = (b₀, b₁, b₂), and its
     /// error bound γ(6)·Σ|bᵢvᵢ| (pbrt-v4 §6.8.5).
+    #[inline]
     fn point_at(&self, k: usize, b: Vec3) -> (Vec3, Vec3) {
         let [v0, v1, v2] = self.triangles[k].v;
         let p = b.x * v0 + b.y * v1 + b.z * v2;
@@ -222,6 +224,7 @@ impl AreaLight {
 
     /// Solid-angle density of reaching point `p` on triangle `k` from
     /// `ctx` along `wi`, under the configured strategy; 0 where undefined.
+    #[inline]
     fn pdf_at(&self, ctx: &LightSampleContext, k: usize, p: Vec3, wi: Vec3) -> f32 {
         let tri = &self.triangles[k];
         let pmf = f64::from(self.by_area.pmf(k));
@@ -295,6 +298,7 @@ impl AreaLight {
     /// Solid-angle density of `wi` from `ctx`, for a ray that hit this
     /// light's triangle `hit.prim_id` at `hit.p` (O(1)); 0 if the hit is
     /// not on this light.
+    #[inline]
     pub fn pdf_li_hit(&self, ctx: &LightSampleContext, wi: Vec3, hit: &SurfaceHit) -> f32 {
         let k = hit.prim_id as usize;
         if hit.geom_id != self.geom_id || k >= self.triangles.len() {
@@ -325,6 +329,7 @@ impl AreaLight {
     }
 
     /// L toward `w` from a point with unit geometric normal `n`.
+    #[inline]
     pub(super) fn l_emit(&self, n: Vec3, w: Vec3) -> Rgb {
         if self.two_sided || n.dot(w) > 0.0 {
             self.radiance

@@ -267,6 +267,7 @@ impl Light {
     }
 
     /// S_p: samples incident light at `ctx` (see the module doc).
+    #[inline]
     pub fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightLiSample> {
         match self {
             Light::Point(l) => l.sample_li(ctx),

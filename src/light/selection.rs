@@ -92,6 +92,7 @@ impl LightSelector {
     }
 
     /// A light for u ∈ [0, 1); None without lights.
+    #[inline]
     pub fn sample(&self, u: f32) -> Option<SelectedLight> {
         match &self.strategy {
             Strategy::Empty => None,
@@ -118,6 +119,7 @@ impl LightSelector {
     }
 
     /// Probability of choosing light `index` (0 out of range).
+    #[inline]
     pub fn pmf(&self, index: usize) -> f32 {
         match &self.strategy {
             Strategy::Empty => 0.0,

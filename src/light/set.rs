@@ -82,6 +82,7 @@ impl LightSet {
     }
 
     /// The lights, in input order.
+    #[inline]
     pub fn lights(&self) -> &[Light] {
         &self.lights
     }
@@ -97,12 +98,14 @@ impl LightSet {
     }
 
     /// Picks a light for u ∈ [0, 1).
+    #[inline]
     pub fn sample(&self, u: f32) -> Option<(SelectedLight, &Light)> {
         let s = self.selector.sample(u)?;
         Some((s, &self.lights[s.index]))
     }
 
     /// Probability that [`LightSet::sample`] picks light `index`.
+    #[inline]
     pub fn pmf(&self, index: usize) -> f32 {
         self.selector.pmf(index)
     }
@@ -124,6 +127,7 @@ impl LightSet {
     }
 
     /// Indices of the lights at infinity (environment lights).
+    #[inline]
     pub fn infinite(&self) -> &[usize] {
         &self.infinite
     }

@@ -35,7 +35,7 @@ pub use crate::sampling::ONE_MINUS_EPSILON;
 
 /// SplitMix64 finalizer: a bijective 64-bit hash with full avalanche.
 #[inline]
-pub fn mix64(mut x: u64) -> u64 {
+pub const fn mix64(mut x: u64) -> u64 {
     x ^= x >> 30;
     x = x.wrapping_mul(0xbf58_476d_1ce4_e5b9);
     x ^= x >> 27;
@@ -48,7 +48,23 @@ pub fn mix64(mut x: u64) -> u64 {
 /// inputs that differ in a single word.
 #[inline]
 pub fn hash2(key: u64, word: u64) -> u64 {
-    mix64(key ^ mix64(word.wrapping_add(GOLDEN)))
+    mix64(key ^ word_hash(word))
+}
+
+/// The half of [`hash2`] that depends on the word alone:
+/// `hash2(key, word) = mix64(key ^ word_hash(word))`. A constant word's
+/// hash can be computed once (at compile time for tags and small
+/// dimension indices) and reused with [`hash2_prehashed`].
+#[inline]
+pub const fn word_hash(word: u64) -> u64 {
+    mix64(word.wrapping_add(GOLDEN))
+}
+
+/// [`hash2`] with the word already hashed by [`word_hash`]: the same value,
+/// one `mix64` instead of two.
+#[inline]
+pub fn hash2_prehashed(key: u64, hashed_word: u64) -> u64 {
+    mix64(key ^ hashed_word)
 }
 
 /// Key of one pixel under one seed.

@@ -38,7 +38,9 @@
 
 use glam::Vec2;
 
-use super::hash::{hash2, owen_scramble, permutation_element, unit_f32};
+use super::hash::{
+    hash2, hash2_prehashed, owen_scramble, permutation_element, unit_f32, word_hash,
+};
 use super::{PassCursor, PointSetSampler};
 
 /// Sobol' dimensions implemented (Joe & Kuo dimensions 1–32).
@@ -167,6 +169,38 @@ pub enum SobolLayout {
 const TAG_SHUFFLE: u64 = 0x736f_626f_6c5f_7368;
 const TAG_SCRAMBLE: u64 = 0x736f_626f_6c5f_7363;
 
+/// `word_hash(TAG_SHUFFLE)`, computed once.
+const TAG_SHUFFLE_HASH: u64 = word_hash(TAG_SHUFFLE);
+
+/// `word_hash(TAG_SCRAMBLE)`, computed once.
+const TAG_SCRAMBLE_HASH: u64 = word_hash(TAG_SCRAMBLE);
+
+/// Sampler dimensions whose word hash is tabulated (a path of depth 8
+/// with one light sample uses 4 + 7·8 = 60).
+const TABULATED_DIMENSIONS: usize = 128;
+
+/// `word_hash(d)` for the first [`TABULATED_DIMENSIONS`] dimensions, built
+/// at compile time: the scramble key of a dimension then costs two
+/// `mix64` instead of four, with the same value.
+const DIMENSION_HASH: [u64; TABULATED_DIMENSIONS] = {
+    let mut table = [0u64; TABULATED_DIMENSIONS];
+    let mut d = 0;
+    while d < TABULATED_DIMENSIONS {
+        table[d] = word_hash(d as u64);
+        d += 1;
+    }
+    table
+};
+
+/// `word_hash(d)`, from the table when `d` is in it.
+#[inline]
+fn dimension_hash(d: u32) -> u64 {
+    match DIMENSION_HASH.get(d as usize) {
+        Some(&h) => h,
+        None => word_hash(u64::from(d)),
+    }
+}
+
 /// Owen-scrambled Sobol' points.
 #[derive(Clone, Debug)]
 pub struct SobolSampler {
@@ -193,14 +227,23 @@ impl SobolSampler {
     #[inline]
     fn shuffled_index(&self, key: u64) -> u32 {
         let c = &self.cursor;
-        permutation_element(c.index_in_pass, c.samples_per_pass, hash2(key, TAG_SHUFFLE))
+        permutation_element(
+            c.index_in_pass,
+            c.samples_per_pass,
+            hash2_prehashed(key, TAG_SHUFFLE_HASH),
+        )
     }
 
     /// Sobol' coordinate `sobol_dim` of point `index`, scrambled by the key
     /// of sampler dimension `d`.
     #[inline]
     fn scrambled(&self, index: u32, sobol_dim: usize, d: u32) -> f32 {
-        let key = hash2(hash2(self.cursor.pass_key, u64::from(d)), TAG_SCRAMBLE);
+        // = hash2(hash2(pass_key, d), TAG_SCRAMBLE), with the words' halves
+        // of the hashes precomputed.
+        let key = hash2_prehashed(
+            hash2_prehashed(self.cursor.pass_key, dimension_hash(d)),
+            TAG_SCRAMBLE_HASH,
+        );
         unit_f32(owen_scramble(sobol_u32(index, sobol_dim), key))
     }
 
@@ -224,7 +267,8 @@ impl PointSetSampler for SobolSampler {
     fn value_1d(&self, d: u32) -> f32 {
         match self.layout {
             SobolLayout::PaddedPairs => {
-                let index = self.shuffled_index(hash2(self.cursor.pass_key, u64::from(d)));
+                let index =
+                    self.shuffled_index(hash2_prehashed(self.cursor.pass_key, dimension_hash(d)));
                 self.scrambled(index, 0, d)
             }
             SobolLayout::Global => self.global_1d(d),
@@ -235,7 +279,8 @@ impl PointSetSampler for SobolSampler {
     fn value_2d(&self, d: u32) -> Vec2 {
         match self.layout {
             SobolLayout::PaddedPairs => {
-                let index = self.shuffled_index(hash2(self.cursor.pass_key, u64::from(d)));
+                let index =
+                    self.shuffled_index(hash2_prehashed(self.cursor.pass_key, dimension_hash(d)));
                 Vec2::new(
                     self.scrambled(index, 0, d),
                     self.scrambled(index, 1, d.wrapping_add(1)),
@@ -270,6 +315,25 @@ mod tests {
                 .collect();
             seen.insert(cell)
         })
+    }
+
+    #[test]
+    fn prehashed_keys_equal_the_chained_hashes() {
+        let key = 0x0123_4567_89ab_cdefu64;
+        for d in [0u32, 1, 2, 63, 127, 128, 1000] {
+            assert_eq!(
+                hash2_prehashed(key, dimension_hash(d)),
+                hash2(key, u64::from(d))
+            );
+        }
+        assert_eq!(
+            hash2_prehashed(key, TAG_SCRAMBLE_HASH),
+            hash2(key, TAG_SCRAMBLE)
+        );
+        assert_eq!(
+            hash2_prehashed(key, TAG_SHUFFLE_HASH),
+            hash2(key, TAG_SHUFFLE)
+        );
     }
 
     #[test]

@@ -108,6 +108,7 @@ impl AliasTable {
     }
 
     /// Probability of `index` (0 out of range or for all-zero weights).
+    #[inline]
     pub fn pmf(&self, index: usize) -> f32 {
         self.bins.get(index).map_or(0.0, |b| b.pmf)
     }
@@ -118,6 +119,7 @@ impl AliasTable {
     /// u · n picks the bin and its fractional part decides bin or alias, so
     /// only 24 − log₂ n bits of u are left for that choice (ample for light
     /// selection; use a second sample for millions of entries).
+    #[inline]
     pub fn sample(&self, u: f32) -> Option<AliasSample> {
         if !self.has_mass {
             return None;

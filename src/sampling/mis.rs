@@ -20,13 +20,13 @@
 /// Balance-heuristic weight (β = 1) of strategy f against strategy g.
 #[inline]
 pub fn balance_heuristic(n_f: u32, pdf_f: f32, n_g: u32, pdf_g: f32) -> f32 {
-    weight(0, &[n_f, n_g], &[pdf_f, pdf_g], 1)
+    weight::<1>(0, &[n_f, n_g], &[pdf_f, pdf_g])
 }
 
 /// Power-heuristic weight (β = 2) of strategy f against strategy g.
 #[inline]
 pub fn power_heuristic(n_f: u32, pdf_f: f32, n_g: u32, pdf_g: f32) -> f32 {
-    weight(0, &[n_f, n_g], &[pdf_f, pdf_g], 2)
+    weight::<2>(0, &[n_f, n_g], &[pdf_f, pdf_g])
 }
 
 /// Balance-heuristic weight of strategy `i` among `counts.len()` strategies
@@ -36,7 +36,7 @@ pub fn power_heuristic(n_f: u32, pdf_f: f32, n_g: u32, pdf_g: f32) -> f32 {
 /// If the slices differ in length or `i` is out of range (caller bugs).
 #[inline]
 pub fn balance_heuristic_multi(i: usize, counts: &[u32], pdfs: &[f32]) -> f32 {
-    weight(i, counts, pdfs, 1)
+    weight::<1>(i, counts, pdfs)
 }
 
 /// Power-heuristic weight (β = 2) of strategy `i`; see
@@ -46,11 +46,14 @@ pub fn balance_heuristic_multi(i: usize, counts: &[u32], pdfs: &[f32]) -> f32 {
 /// If the slices differ in length or `i` is out of range (caller bugs).
 #[inline]
 pub fn power_heuristic_multi(i: usize, counts: &[u32], pdfs: &[f32]) -> f32 {
-    weight(i, counts, pdfs, 2)
+    weight::<2>(i, counts, pdfs)
 }
 
-/// (n_i p_i)^β / Σ (n_j p_j)^β with the delta and zero rules above.
-fn weight(i: usize, counts: &[u32], pdfs: &[f32], beta: i32) -> f32 {
+/// (n_i p_i)^β / Σ (n_j p_j)^β with the delta and zero rules above. β is
+/// a constant parameter so that `powi` compiles to multiplications (the
+/// same values as the `__powidf2` call it replaces, without the call).
+#[inline]
+fn weight<const BETA: i32>(i: usize, counts: &[u32], pdfs: &[f32]) -> f32 {
     assert_eq!(counts.len(), pdfs.len(), "one sample count per density");
     assert!(i < pdfs.len(), "strategy {i} of {}", pdfs.len());
     let term = |j: usize| -> f64 {
@@ -77,8 +80,8 @@ fn weight(i: usize, counts: &[u32], pdfs: &[f32], beta: i32) -> f32 {
     if own == 0.0 {
         return 0.0;
     }
-    let total: f64 = (0..pdfs.len()).map(|j| term(j).powi(beta)).sum();
-    (own.powi(beta) / total) as f32
+    let total: f64 = (0..pdfs.len()).map(|j| term(j).powi(BETA)).sum();
+    (own.powi(BETA) / total) as f32
 }
 
 #[cfg(test)]

@@ -447,6 +447,7 @@ impl Material {
     }
 
     /// Whether some lobe is anisotropic (then a tangent orients it).
+    #[inline]
     pub fn is_anisotropic(&self) -> bool {
         self.anisotropic
     }

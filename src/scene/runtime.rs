@@ -107,6 +107,7 @@ pub struct Interaction {
 
 impl Interaction {
     /// A ray leaving the surface along `w`.
+    #[inline]
     pub fn spawn_ray(&self, w: Vec3) -> Ray {
         self.hit.spawn_ray(w)
     }
@@ -119,6 +120,7 @@ impl Interaction {
     /// The visibility ray for a light sample: to the sampled point (offset
     /// off both surfaces for area and sphere lights), or along `wi`
     /// without end for lights at infinity.
+    #[inline]
     pub fn shadow_ray(&self, ls: &LightLiSample) -> Ray {
         let h = &self.hit;
         match ls.target {
@@ -132,6 +134,7 @@ impl Interaction {
 
     /// The receiver as lights see it: position, error bound and — for a
     /// BSDF that only reflects — the geometric normal on `wo`'s side.
+    #[inline]
     pub fn light_context(&self, bsdf: &Bsdf) -> LightSampleContext {
         let n = if self.front { self.ng } else { -self.ng };
         LightSampleContext {
@@ -229,6 +232,7 @@ impl Scene {
     }
 
     /// The material at an interaction.
+    #[inline]
     pub fn material(&self, it: &Interaction) -> &Material {
         &self.materials[it.material as usize]
     }
