@@ -185,7 +185,7 @@ fn mesh_area_light() {
     ] {
         obj += &format!("f {} {} {}\n", f[0], f[1], f[2]);
     }
-    std::fs::write(dir.join("octahedron.obj"), obj).unwrap();
+    write_atomic(dir.join("octahedron.obj"), obj).unwrap();
     let toml = r#"
 [camera]
 origin = [0, 3, 4.5]
@@ -207,7 +207,7 @@ emission = [4, 3.5, 3]
 transform = { scale = [0.5, 0.3, 0.4], rotate = { axis = [0, 0, 1], degrees = 25 }, translate = [0.2, 0.9, 0] }
 "#;
     let path = dir.join("octahedron.toml");
-    std::fs::write(&path, toml).unwrap();
+    write_atomic(&path, toml).unwrap();
     check_light_type("area (mesh)", &path);
 }
 
@@ -354,7 +354,7 @@ fn area_scene_with_camera(name: &str, camera_keys: &str) -> std::path::PathBuf {
     let text = text.replacen("fov = 40\n", &format!("fov = 40\n{camera_keys}\n"), 1);
     assert!(text.contains(camera_keys), "the scene's camera changed");
     let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("light_tracer_{name}.toml"));
-    std::fs::write(&path, text).unwrap();
+    write_atomic(&path, text).unwrap();
     path
 }
 
@@ -411,7 +411,7 @@ fn leaning_floor_obj(lean: Option<f32>) -> String {
 fn leaning_floor_scene(name: &str, lean: Option<f32>) -> std::path::PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("light_tracer_{name}"));
     std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("floor.obj"), leaning_floor_obj(lean)).unwrap();
+    write_atomic(dir.join("floor.obj"), leaning_floor_obj(lean)).unwrap();
     let text = std::fs::read_to_string(scene_file("point")).unwrap();
     let rectangle = "type = \"rectangle\"\nmaterial = \"floor\"\ntransform = { scale = 3, rotate = { axis = [1, 0, 0], degrees = -90 } }";
     assert!(text.contains(rectangle), "point.toml's floor changed");
@@ -421,7 +421,7 @@ fn leaning_floor_scene(name: &str, lean: Option<f32>) -> std::path::PathBuf {
         1,
     );
     let path = dir.join("scene.toml");
-    std::fs::write(&path, text).unwrap();
+    write_atomic(&path, text).unwrap();
     path
 }
 
@@ -462,4 +462,19 @@ fn shading_normals() {
 #[test]
 fn glossy_materials() {
     check_light_type("materials", &crate_path("scenes/materials.toml"));
+}
+
+/// Writes `contents` to `path` atomically (a file of its own, then a
+/// rename): tests run in parallel and may write the same file, and a reader
+/// between another writer's truncate and write would see an empty file.
+fn write_atomic(
+    path: impl AsRef<std::path::Path>,
+    contents: impl AsRef<[u8]>,
+) -> std::io::Result<()> {
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let path = path.as_ref();
+    let tmp = path.with_extension(format!("partial{n}"));
+    std::fs::write(&tmp, contents)?;
+    std::fs::rename(&tmp, path)
 }

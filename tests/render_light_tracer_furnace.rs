@@ -45,7 +45,7 @@ fn furnace(rho: f64) -> PathBuf {
     let cube = "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\n\
                 v -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n\
                 f 1 2 3 4\nf 5 8 7 6\nf 1 4 8 5\nf 2 6 7 3\nf 1 5 6 2\nf 4 3 7 8\n";
-    std::fs::write(dir.join("cube.obj"), cube).unwrap();
+    write_atomic(dir.join("cube.obj"), cube).unwrap();
     let toml = format!(
         r#"
 [camera]
@@ -64,7 +64,7 @@ emission = {L_E}
 "#
     );
     let path = dir.join("furnace.toml");
-    std::fs::write(&path, toml).unwrap();
+    write_atomic(&path, toml).unwrap();
     path
 }
 
@@ -149,4 +149,19 @@ fn unlimited_depth_with_russian_roulette() {
 fn albedo_099() {
     check(0.99, Some(16), None, 8);
     check(0.99, None, Some(5), 4);
+}
+
+/// Writes `contents` to `path` atomically (a file of its own, then a
+/// rename): tests run in parallel and may write the same file, and a reader
+/// between another writer's truncate and write would see an empty file.
+fn write_atomic(
+    path: impl AsRef<std::path::Path>,
+    contents: impl AsRef<[u8]>,
+) -> std::io::Result<()> {
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let path = path.as_ref();
+    let tmp = path.with_extension(format!("partial{n}"));
+    std::fs::write(&tmp, contents)?;
+    std::fs::rename(&tmp, path)
 }

@@ -16,8 +16,15 @@ fn dir() -> PathBuf {
     d
 }
 
+/// Writes a small PNG `name`, atomically (to a file of its own, then a
+/// rename): tests run in parallel and rewrite the same image, and a reader
+/// between another writer's truncate and write would see an empty file.
 fn write_png(name: &str) {
-    ember::film::png::write_png(&dir().join(name), &[Rgb::gray(0.5); 8], 4, 2, 0.0).unwrap();
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = dir().join(format!("{n}-{name}.partial.png"));
+    ember::film::png::write_png(&tmp, &[Rgb::gray(0.5); 8], 4, 2, 0.0).unwrap();
+    std::fs::rename(&tmp, dir().join(name)).unwrap();
 }
 
 /// A `[[light]]` body that fails at `line` (1 = `[[light]]`), key

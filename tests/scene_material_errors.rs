@@ -280,7 +280,10 @@ fn textures_mixtures_and_wrappers() {
 
 /// Builds `text` (a full scene) and returns the build error.
 fn build_error(text: &str) -> SceneError {
-    let p = dir().join("build.toml");
+    // A file per call: tests run in parallel, each with its own text.
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let p = dir().join(format!("build-{n}.toml"));
     std::fs::write(&p, text).unwrap();
     let desc = load_desc(&p).unwrap_or_else(|e| panic!("parse: {e}"));
     build_scene(desc, Settings::default(), &mut Warnings::new()).expect_err(text)

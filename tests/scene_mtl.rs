@@ -59,7 +59,12 @@ const NAMES: [&str; 12] = [
 
 /// One quad per material along x, facing +z; returns the scene.
 fn load() -> (Scene, Warnings) {
-    let d = std::env::temp_dir().join(format!("ember-scene-mtl-{}", std::process::id()));
+    // A directory per call: the tests run in parallel and each writes
+    // m.obj and m.mtl (a reader between another writer's truncate and write
+    // would see an empty file).
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let d = std::env::temp_dir().join(format!("ember-scene-mtl-{}-{n}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     let mut obj = String::from("mtllib m.mtl\n");
     for i in 0..NAMES.len() {

@@ -21,7 +21,12 @@ pub use render_support::{crate_path, render_file};
 pub fn write_scene(name: &str, text: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("ember-integrator-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
-    let p = d.join(name);
+    // A file of its own per call: tests run in parallel and some write the
+    // same name, and a reader between another writer's truncate and write
+    // would load an empty scene (which renders the default sky).
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let p = d.join(format!("{n}-{name}"));
     std::fs::write(&p, text).unwrap();
     p
 }
