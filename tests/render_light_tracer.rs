@@ -22,6 +22,8 @@
 mod regions;
 mod render_support;
 
+use render_support::write_atomic;
+
 use std::path::Path;
 
 use ember::accel::Accel;
@@ -462,19 +464,4 @@ fn shading_normals() {
 #[test]
 fn glossy_materials() {
     check_light_type("materials", &crate_path("scenes/materials.toml"));
-}
-
-/// Writes `contents` to `path` atomically (a file of its own, then a
-/// rename): tests run in parallel and may write the same file, and a reader
-/// between another writer's truncate and write would see an empty file.
-fn write_atomic(
-    path: impl AsRef<std::path::Path>,
-    contents: impl AsRef<[u8]>,
-) -> std::io::Result<()> {
-    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let path = path.as_ref();
-    let tmp = path.with_extension(format!("partial{n}"));
-    std::fs::write(&tmp, contents)?;
-    std::fs::rename(&tmp, path)
 }

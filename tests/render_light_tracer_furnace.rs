@@ -22,6 +22,9 @@
 
 #[path = "render_support/regions.rs"]
 mod regions;
+mod render_support;
+
+use render_support::write_atomic;
 
 use std::path::{Path, PathBuf};
 
@@ -149,19 +152,4 @@ fn unlimited_depth_with_russian_roulette() {
 fn albedo_099() {
     check(0.99, Some(16), None, 8);
     check(0.99, None, Some(5), 4);
-}
-
-/// Writes `contents` to `path` atomically (a file of its own, then a
-/// rename): tests run in parallel and may write the same file, and a reader
-/// between another writer's truncate and write would see an empty file.
-fn write_atomic(
-    path: impl AsRef<std::path::Path>,
-    contents: impl AsRef<[u8]>,
-) -> std::io::Result<()> {
-    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let path = path.as_ref();
-    let tmp = path.with_extension(format!("partial{n}"));
-    std::fs::write(&tmp, contents)?;
-    std::fs::rename(&tmp, path)
 }

@@ -17,7 +17,7 @@
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::accel::{Accel, PreparedGeometry, PreparedShape, surface_hit};
+use crate::accel::{Accel, surface_hit};
 use crate::geometry::{Aabb, Frame, Ray};
 use crate::sampler::hash::{hash2, unit_f32};
 use crate::sampling::{sample_cosine_hemisphere, sample_uniform_sphere};
@@ -153,31 +153,6 @@ fn deinterleave(m: u32) -> u32 {
     (x | (x >> 8)) & 0x0000_ffff
 }
 
-/// Bounds of every kept primitive.
-pub fn scene_bounds(g: &PreparedGeometry) -> Aabb {
-    let mut b = Aabb::EMPTY;
-    for shape in &g.shapes {
-        match shape {
-            PreparedShape::Mesh(m) => {
-                for i in 0..m.len() {
-                    for v in m.vertices(i) {
-                        b = b.grow(v);
-                    }
-                }
-            }
-            PreparedShape::Spheres(s) => {
-                for i in 0..s.spheres.len() {
-                    let s = s.sphere(i);
-                    b = b
-                        .grow(s.center - Vec3::splat(s.radius))
-                        .grow(s.center + Vec3::splat(s.radius));
-                }
-            }
-        }
-    }
-    b
-}
-
 /// Two uniform numbers in `[0, 1)` for sample `i` of stream `seed`.
 fn uniform2(seed: u64, i: usize) -> Vec2 {
     let h = hash2(seed, i as u64);
@@ -285,7 +260,7 @@ pub struct RaySets {
 /// the thread count: every ray's random numbers are a hash of its index).
 pub fn generate(accel: &dyn Accel, width: usize, height: usize, asked: Placement) -> RaySets {
     let geometry = accel.geometry();
-    let bounds = scene_bounds(geometry);
+    let bounds = crate::scene::framing::bounds(geometry);
     let (placement, enclosed) = choose_placement(accel, &bounds, asked);
     let camera = match placement {
         Placement::Inside => Pinhole::interior(&bounds),

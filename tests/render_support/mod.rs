@@ -36,3 +36,18 @@ pub fn render_file(
     let (film, stats) = render(&scene, accel.as_ref(), integrator, &options).unwrap();
     (scene, film, stats)
 }
+
+/// Writes `contents` to `path` atomically (a file of its own, then a
+/// rename): tests run in parallel and may write the same file, and a reader
+/// between another writer's truncate and write would see an empty file.
+pub fn write_atomic(
+    path: impl AsRef<std::path::Path>,
+    contents: impl AsRef<[u8]>,
+) -> std::io::Result<()> {
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let path = path.as_ref();
+    let tmp = path.with_extension(format!("partial{n}"));
+    std::fs::write(&tmp, contents)?;
+    std::fs::rename(&tmp, path)
+}
