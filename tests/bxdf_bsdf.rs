@@ -102,7 +102,7 @@ fn far_shading_normals_give_finite_non_negative_values() {
     for (name, bxdf) in models() {
         for deg in [0.0f32, 30.0, 60.0, 85.0, 89.9] {
             for sided in [Sidedness::OneSided, Sidedness::TwoSided] {
-                let bsdf = Bsdf::new(bxdf, tilted(deg), Vec3::Z, Some(Vec3::X), sided);
+                let bsdf = Bsdf::new(&bxdf, tilted(deg), Vec3::Z, Some(Vec3::X), sided);
                 for _ in 0..2000 {
                     let (wo, wi) = (rng.direction(), rng.direction());
                     for mode in [RADIANCE, IMPORTANCE] {
@@ -122,13 +122,46 @@ fn far_shading_normals_give_finite_non_negative_values() {
     }
 }
 
+/// The BSDF seen from one ωo (`Bsdf::at`, what the integrators use)
+/// answers as the world-space queries do: black exactly where `at` is
+/// None, and `eval_pdf` is (`eval_cos`, `pdf`).
+#[test]
+fn local_bsdf_answers_as_the_world_queries() {
+    let mut rng = Uniform::new(8);
+    for (name, bxdf) in models() {
+        for deg in [0.0f32, 60.0, 89.9] {
+            for sided in [Sidedness::OneSided, Sidedness::TwoSided] {
+                let bsdf = Bsdf::new(&bxdf, tilted(deg), Vec3::Z, Some(Vec3::X), sided);
+                for _ in 0..500 {
+                    let (wo, wi) = (rng.direction(), rng.direction());
+                    let (uc, u) = (rng.f32(), rng.vec2());
+                    for mode in [RADIANCE, IMPORTANCE] {
+                        let world = (bsdf.eval_cos(wo, wi, mode), bsdf.pdf(wo, wi, mode));
+                        let Some(local) = bsdf.at(wo) else {
+                            assert_eq!(world, (Rgb::BLACK, 0.0), "{name}");
+                            assert!(bsdf.sample(wo, uc, u, mode).is_none(), "{name}");
+                            continue;
+                        };
+                        assert_eq!(local.eval_pdf(wi, mode), world, "{name} {deg}°");
+                        assert_eq!(local.eval_cos(wi, mode), world.0, "{name} {deg}°");
+                        assert_eq!(local.pdf(wi, mode), world.1, "{name} {deg}°");
+                        assert_eq!(local.sample(uc, u, mode), bsdf.sample(wo, uc, u, mode));
+                        assert_eq!(Some(local.shading_normal()), bsdf.shading_normal_for(wo));
+                        assert_eq!(local.flags(), bxdf.flags());
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// Reflection never passes through the surface and transmission never
 /// bounces off it: the side of ωi relative to ng decides.
 #[test]
 fn no_light_leaks_through_the_geometric_surface() {
     let mut rng = Uniform::new(2);
     for (name, bxdf) in models() {
-        let bsdf = Bsdf::new(bxdf, tilted(70.0), Vec3::Z, None, Sidedness::TwoSided);
+        let bsdf = Bsdf::new(&bxdf, tilted(70.0), Vec3::Z, None, Sidedness::TwoSided);
         for _ in 0..20_000 {
             let wo = rng.direction();
             let Some(s) = bsdf.sample(wo, rng.f32(), rng.vec2(), RADIANCE) else {
@@ -162,7 +195,7 @@ fn far_shading_normals_conserve_energy_without_black_seams() {
         if bxdf.flags().is_transmissive() {
             continue;
         }
-        let bsdf = Bsdf::new(bxdf, ns, Vec3::Z, None, Sidedness::TwoSided);
+        let bsdf = Bsdf::new(&bxdf, ns, Vec3::Z, None, Sidedness::TwoSided);
         let mut row = Vec::new();
         for (label, wo) in [("below shading horizon", below), ("above", above)] {
             let a = estimate_albedo(&bsdf, wo, RADIANCE, 100_000, 7);
@@ -193,9 +226,9 @@ fn one_and_two_sided_surfaces() {
     let wo_back = -wo_front;
     let mut rng = Uniform::new(4);
     for (name, bxdf) in models() {
-        let one = Bsdf::new(bxdf, ns, Vec3::Z, None, Sidedness::OneSided);
-        let two = Bsdf::new(bxdf, ns, Vec3::Z, None, Sidedness::TwoSided);
-        let flipped = Bsdf::new(bxdf, -ns, -Vec3::Z, None, Sidedness::TwoSided);
+        let one = Bsdf::new(&bxdf, ns, Vec3::Z, None, Sidedness::OneSided);
+        let two = Bsdf::new(&bxdf, ns, Vec3::Z, None, Sidedness::TwoSided);
+        let flipped = Bsdf::new(&bxdf, -ns, -Vec3::Z, None, Sidedness::TwoSided);
         for _ in 0..500 {
             let wi = rng.direction();
             let (uc, u) = (rng.f32(), rng.vec2());
@@ -237,8 +270,8 @@ fn tangent_orients_anisotropic_lobes() {
     let n = tilted(25.0);
     let x = Vec3::new(n.z, 0.0, -n.x);
     let y = n.cross(x);
-    let along_x = Bsdf::new(a, n, Vec3::Z, Some(x), Sidedness::TwoSided);
-    let along_y = Bsdf::new(b, n, Vec3::Z, Some(y), Sidedness::TwoSided);
+    let along_x = Bsdf::new(&a, n, Vec3::Z, Some(x), Sidedness::TwoSided);
+    let along_y = Bsdf::new(&b, n, Vec3::Z, Some(y), Sidedness::TwoSided);
     let mut rng = Uniform::new(5);
     let mut differs = false;
     for _ in 0..1000 {
@@ -252,7 +285,7 @@ fn tangent_orients_anisotropic_lobes() {
             "{fa:?} vs {fb:?}"
         );
         let swapped =
-            Bsdf::new(a, n, Vec3::Z, Some(y), Sidedness::TwoSided).eval_cos(wo, wi, RADIANCE);
+            Bsdf::new(&a, n, Vec3::Z, Some(y), Sidedness::TwoSided).eval_cos(wo, wi, RADIANCE);
         differs |= (swapped - fa).max_channel().abs() > 1e-3;
     }
     assert!(differs, "the tangent must matter");
@@ -268,7 +301,7 @@ fn importance_mode_is_the_adjoint_with_shading_normals() {
     let mut rng = Uniform::new(6);
     let mut checked = 0;
     for (name, bxdf) in models() {
-        let bsdf = Bsdf::new(bxdf, ns, Vec3::Z, None, Sidedness::TwoSided);
+        let bsdf = Bsdf::new(&bxdf, ns, Vec3::Z, None, Sidedness::TwoSided);
         for _ in 0..2000 {
             let (wo, wi) = (rng.direction(), rng.direction());
             let ok = |w: Vec3| w.z.abs() > 0.2 && w.dot(ns).abs() > 0.2;
@@ -321,7 +354,7 @@ fn world_space_sampling_matches_the_pdf() {
         ),
     ];
     for (name, bxdf, wo) in cases {
-        let bsdf = Bsdf::new(bxdf, ns, Vec3::Z, Some(Vec3::X), Sidedness::TwoSided);
+        let bsdf = Bsdf::new(&bxdf, ns, Vec3::Z, Some(Vec3::X), Sidedness::TwoSided);
         let report = ChiSquareTest::new(
             name,
             Sphere,

@@ -204,6 +204,26 @@ fn close_rgb(a: Rgb, b: Rgb, rel: f32) -> bool {
     close(a.r, b.r, rel) && close(a.g, b.g, rel) && close(a.b, b.b, rel)
 }
 
+/// `eval_pdf` is `eval` and `pdf` in one call: the same values, for every
+/// model (the shared-work versions of Lambert, the microfacet models and
+/// mixtures included), every mode and the extreme directions.
+#[test]
+fn eval_pdf_is_eval_and_pdf() {
+    let mut dirs = directions();
+    let mut rng = Uniform::new(12);
+    dirs.extend((0..200).map(|_| rng.direction()));
+    for (name, bxdf) in all_models() {
+        for &wo in &dirs {
+            for &wi in &dirs {
+                for mode in [RADIANCE, IMPORTANCE] {
+                    let both = (bxdf.eval(wo, wi, mode), bxdf.pdf(wo, wi, mode));
+                    assert_eq!(bxdf.eval_pdf(wo, wi, mode), both, "{name}: {wo}, {wi}");
+                }
+            }
+        }
+    }
+}
+
 /// A non-delta sample's f and pdf are `eval` and `pdf` at its direction.
 #[test]
 fn sampled_f_and_pdf_agree_with_eval_and_pdf() {

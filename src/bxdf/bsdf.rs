@@ -2,6 +2,18 @@
 //! one- or two-sided surfaces, and shading normals without light leaks or
 //! black seams.
 //!
+//! # A surface, and the surface seen from one ωo
+//!
+//! [`Bsdf`] is the surface: the BxDF (borrowed from the material, never
+//! copied per hit), the normals, the tangent and the sidedness. What it
+//! computes depends on ωo through the shading frame, which is tilted for
+//! each ωo (below), so [`Bsdf::at`] builds that frame once and returns a
+//! [`LocalBsdf`], which answers `eval_cos`, `pdf`, `eval_pdf` and `sample`
+//! for that ωo from ωi alone. Integrators hold one `LocalBsdf` per path
+//! vertex ([`crate::scene::Scene::bsdf`]) and ask it for every light
+//! sample and the continuation; `Bsdf`'s own `eval_cos(wo, wi, …)` and
+//! friends build the frame per call, for tests and one-off queries.
+//!
 //! # Shading normals
 //!
 //! An interpolated normal ns (OBJ `vn`) differs from the true normal ng,
@@ -103,31 +115,52 @@ impl BsdfSample {
 
     /// Whether the sample is from a delta lobe (skip MIS and light
     /// sampling).
+    #[inline]
     pub fn is_specular(&self) -> bool {
         self.flags.is_specular()
     }
 }
 
-/// A [`Bxdf`] at a shading point (see the module doc).
+/// A [`Bxdf`] placed at a shading point, for any ωo (see the module doc).
+///
+/// It borrows the BxDF: a material's fixed BxDF (up to
+/// [`super::MAX_COMPONENTS`] lobes inline, ~250 bytes) stays in the
+/// material, and the per-hit value is a reference and three vectors.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Bsdf {
-    bxdf: Bxdf,
+pub struct Bsdf<'a> {
+    bxdf: &'a Bxdf,
     ns: Vec3,
     ng: Vec3,
     tangent: Option<Vec3>,
     sidedness: Sidedness,
 }
 
-/// The local frame for one ωo.
-struct Local {
+/// A [`Bsdf`] seen from one outgoing direction ωo ([`Bsdf::at`]): the
+/// shading frame tilted for that ωo (module doc), ωo in it, and the
+/// BxDF's flags, computed once.
+///
+/// An integrator asks a vertex's BSDF several questions with the same ωo
+/// — light samples' `f` and MIS density, then the continuation's sample —
+/// and the frame is the costly part of each (the tilt test, the basis,
+/// the projection of ωo), so it is built once per vertex and the queries
+/// take only ωi, as Mitsuba 3's BSDFs take a `SurfaceInteraction` whose
+/// `wi` is already local. [`LocalBsdf::eval_pdf`] returns the value and
+/// the density of one ωi together (pbrt-v4's `f` + `PDF`, Mitsuba's
+/// `eval_pdf`), which next-event estimation with MIS needs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocalBsdf<'a> {
+    bxdf: &'a Bxdf,
+    flags: BxdfFlags,
     frame: Frame,
+    /// The unit geometric normal (the front).
+    ng: Vec3,
     /// ωo in the frame.
     wo: Vec3,
     /// ωo·ng (signed; never 0).
     go: f32,
 }
 
-impl Bsdf {
+impl<'a> Bsdf<'a> {
     /// `bxdf` at a point with shading normal `ns`, geometric normal `ng`
     /// (its side is the front), an optional tangent giving the local x
     /// axis (anisotropic lobes: αₓ, eₓ along it; e.g. ∂p/∂u), and the
@@ -135,12 +168,12 @@ impl Bsdf {
     /// replaced by `ng`, and `ns` is flipped to `ng`'s side.
     #[inline]
     pub fn new(
-        bxdf: Bxdf,
+        bxdf: &'a Bxdf,
         ns: Vec3,
         ng: Vec3,
         tangent: Option<Vec3>,
         sidedness: Sidedness,
-    ) -> Bsdf {
+    ) -> Bsdf<'a> {
         let ng = ng.try_normalize().unwrap_or(Vec3::Z);
         let mut ns = ns.try_normalize().unwrap_or(ng);
         if ns.dot(ng) < 0.0 {
@@ -156,8 +189,8 @@ impl Bsdf {
     }
 
     /// The BxDF.
-    pub fn bxdf(&self) -> &Bxdf {
-        &self.bxdf
+    pub fn bxdf(&self) -> &'a Bxdf {
+        self.bxdf
     }
 
     /// The (unit) shading normal, on the front side.
@@ -187,23 +220,18 @@ impl Bsdf {
         self.bxdf.nominal_albedo()
     }
 
-    /// The shading normal actually used for `wo` (after the tilt), on
-    /// `wo`'s side; None where the surface is black for `wo`.
-    pub fn shading_normal_for(&self, wo: Vec3) -> Option<Vec3> {
-        self.local(wo).map(|l| l.frame.n * l.go.signum())
-    }
-
+    /// The BSDF seen from `wo` (world, unit): `None` where the surface is
+    /// black for `wo` — one-sided and seen from the back, or `wo` in the
+    /// geometric or (tilted) shading plane, or not finite.
     #[inline]
-    fn local(&self, wo: Vec3) -> Option<Local> {
+    pub fn at(&self, wo: Vec3) -> Option<LocalBsdf<'a>> {
         let go = wo.dot(self.ng);
         if !go.is_finite() || go == 0.0 {
             return None;
         }
+        let flags = self.bxdf.flags();
         let side = go.signum();
-        if side < 0.0
-            && self.sidedness == Sidedness::OneSided
-            && !self.bxdf.flags().is_transmissive()
-        {
+        if side < 0.0 && self.sidedness == Sidedness::OneSided && !flags.is_transmissive() {
             return None;
         }
         let n = side * tilt(side * self.ns, side * self.ng, wo);
@@ -222,69 +250,131 @@ impl Bsdf {
         if wo_local.z == 0.0 {
             return None;
         }
-        Some(Local {
+        Some(LocalBsdf {
+            bxdf: self.bxdf,
+            flags,
             frame,
+            ng: self.ng,
             wo: wo_local,
             go,
         })
+    }
+
+    /// The shading normal actually used for `wo` (after the tilt), on
+    /// `wo`'s side; None where the surface is black for `wo`.
+    pub fn shading_normal_for(&self, wo: Vec3) -> Option<Vec3> {
+        self.at(wo).map(|l| l.shading_normal())
+    }
+
+    /// [`LocalBsdf::eval_cos`] for `wo`: 0 where the surface is black
+    /// for it. Builds the frame; prefer [`Bsdf::at`] for several
+    /// queries with one `wo`.
+    #[inline]
+    pub fn eval_cos(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> Rgb {
+        self.at(wo)
+            .map_or(Rgb::BLACK, |local| local.eval_cos(wi, mode))
+    }
+
+    /// [`LocalBsdf::pdf`] for `wo` (0 where the surface is black for it).
+    #[inline]
+    pub fn pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> f32 {
+        self.at(wo).map_or(0.0, |local| local.pdf(wi, mode))
+    }
+
+    /// [`LocalBsdf::sample`] for `wo` (None where the surface is black
+    /// for it).
+    #[inline]
+    pub fn sample(&self, wo: Vec3, uc: f32, u: Vec2, mode: TransportMode) -> Option<BsdfSample> {
+        self.at(wo)?.sample(uc, u, mode)
+    }
+}
+
+impl<'a> LocalBsdf<'a> {
+    /// The BxDF.
+    pub fn bxdf(&self) -> &'a Bxdf {
+        self.bxdf
+    }
+
+    /// The kinds of scattering the BxDF can produce.
+    #[inline]
+    pub fn flags(&self) -> BxdfFlags {
+        self.flags
+    }
+
+    /// Whether light sampling and MIS apply (a diffuse or glossy part).
+    #[inline]
+    pub fn has_non_specular(&self) -> bool {
+        self.flags.has_non_specular()
+    }
+
+    /// The shading normal used for ωo (after the tilt), on ωo's side.
+    pub fn shading_normal(&self) -> Vec3 {
+        self.frame.n * self.go.signum()
     }
 
     /// The geometric-side test for a local pair, and the cosine factor:
     /// |wi_l.z| in radiance mode, |wo_l.z||wi·ng|/|wo·ng| in importance
     /// mode. 0 when the sides disagree.
     #[inline]
-    fn cos_factor(local: &Local, wi_local: Vec3, gi: f32, mode: TransportMode) -> f32 {
+    fn cos_factor(&self, wi_local: Vec3, gi: f32, mode: TransportMode) -> f32 {
         if gi == 0.0 || wi_local.z == 0.0 || !gi.is_finite() {
             return 0.0;
         }
-        let geometric_reflection = local.go * gi > 0.0;
-        let shading_reflection = local.wo.z * wi_local.z > 0.0;
+        let geometric_reflection = self.go * gi > 0.0;
+        let shading_reflection = self.wo.z * wi_local.z > 0.0;
         if geometric_reflection != shading_reflection {
             return 0.0;
         }
         match mode {
             TransportMode::Radiance => wi_local.z.abs(),
-            TransportMode::Importance => local.wo.z.abs() * gi.abs() / local.go.abs(),
+            TransportMode::Importance => self.wo.z.abs() * gi.abs() / self.go.abs(),
         }
     }
 
     /// f(ωo, ωi)·|ωi·ns| in radiance mode (the adjoint, corrected, in
-    /// importance mode), world directions; 0 for delta lobes.
+    /// importance mode) for the world direction `wi`; 0 for delta lobes.
     #[inline]
-    pub fn eval_cos(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> Rgb {
-        let Some(local) = self.local(wo) else {
-            return Rgb::BLACK;
-        };
-        let wi_local = local.frame.to_local(wi);
-        let c = Self::cos_factor(&local, wi_local, wi.dot(self.ng), mode);
+    pub fn eval_cos(&self, wi: Vec3, mode: TransportMode) -> Rgb {
+        let wi_local = self.frame.to_local(wi);
+        let c = self.cos_factor(wi_local, wi.dot(self.ng), mode);
         if c == 0.0 {
             return Rgb::BLACK;
         }
-        self.bxdf.eval(local.wo, wi_local, mode) * c
+        self.bxdf.eval(self.wo, wi_local, mode) * c
     }
 
-    /// The density of [`Bsdf::sample`] per steradian of world `wi`.
+    /// The density of [`LocalBsdf::sample`] per steradian of the world
+    /// direction `wi`.
     #[inline]
-    pub fn pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> f32 {
-        let Some(local) = self.local(wo) else {
-            return 0.0;
-        };
-        let wi_local = local.frame.to_local(wi);
-        if Self::cos_factor(&local, wi_local, wi.dot(self.ng), mode) == 0.0 {
+    pub fn pdf(&self, wi: Vec3, mode: TransportMode) -> f32 {
+        let wi_local = self.frame.to_local(wi);
+        if self.cos_factor(wi_local, wi.dot(self.ng), mode) == 0.0 {
             return 0.0;
         }
-        self.bxdf.pdf(local.wo, wi_local, mode)
+        self.bxdf.pdf(self.wo, wi_local, mode)
     }
 
-    /// Samples ωi for `wo` (world), `uc` and `u` as for [`Bxdf::sample`].
-    /// None where the BxDF gives no sample or the geometric-side test
-    /// rejects it.
+    /// ([`LocalBsdf::eval_cos`], [`LocalBsdf::pdf`]) of `wi` from one
+    /// projection, one side test and one BxDF evaluation
+    /// ([`Bxdf::eval_pdf`]); the same values as the two calls.
     #[inline]
-    pub fn sample(&self, wo: Vec3, uc: f32, u: Vec2, mode: TransportMode) -> Option<BsdfSample> {
-        let local = self.local(wo)?;
-        let s = self.bxdf.sample(local.wo, uc, u, mode)?;
-        let wi = local.frame.to_world(s.wi);
-        let c = Self::cos_factor(&local, s.wi, wi.dot(self.ng), mode);
+    pub fn eval_pdf(&self, wi: Vec3, mode: TransportMode) -> (Rgb, f32) {
+        let wi_local = self.frame.to_local(wi);
+        let c = self.cos_factor(wi_local, wi.dot(self.ng), mode);
+        if c == 0.0 {
+            return (Rgb::BLACK, 0.0);
+        }
+        let (f, pdf) = self.bxdf.eval_pdf(self.wo, wi_local, mode);
+        (f * c, pdf)
+    }
+
+    /// Samples ωi, `uc` and `u` as for [`Bxdf::sample`]. None where the
+    /// BxDF gives no sample or the geometric-side test rejects it.
+    #[inline]
+    pub fn sample(&self, uc: f32, u: Vec2, mode: TransportMode) -> Option<BsdfSample> {
+        let s = self.bxdf.sample(self.wo, uc, u, mode)?;
+        let wi = self.frame.to_world(s.wi);
+        let c = self.cos_factor(s.wi, wi.dot(self.ng), mode);
         if c == 0.0 {
             return None;
         }
@@ -302,9 +392,14 @@ impl Bsdf {
 /// ns·ng ≥ 0): `ns` itself if wo·ns > 0 and the mirror direction of `wo`
 /// about it is at least m = ½ min(wo·ng, 0.02) above the surface; else the
 /// first normal on the arc from ns to ng that satisfies both (bisection,
-/// 24 steps: the arc parameter to 6·10⁻⁸).
+/// 24 steps: the arc parameter to 6·10⁻⁸). Without a shading normal
+/// (ns = ng, every flat mesh) ns is always valid — wo·ns = wo·ng > 0 and
+/// 2(wo·ng) − wo·ng ≥ m — so it is returned without the test.
 #[inline]
 fn tilt(ns: Vec3, ng: Vec3, wo: Vec3) -> Vec3 {
+    if ns == ng {
+        return ns;
+    }
     let go = wo.dot(ng);
     let margin = 0.5 * go.min(0.02);
     let valid = |n: Vec3| {

@@ -70,7 +70,21 @@ impl Lambert {
         }
     }
 
+    /// (`eval`, `pdf`) with one hemisphere test.
+    #[inline]
+    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
+        if same_hemisphere(wo, wi) {
+            (
+                self.reflectance * FRAC_1_PI,
+                cosine_hemisphere_pdf(wi.z.abs()),
+            )
+        } else {
+            (Rgb::BLACK, 0.0)
+        }
+    }
+
     /// Diffuse reflection.
+    #[inline]
     pub fn flags(&self) -> BxdfFlags {
         if self.reflectance.is_black() {
             BxdfFlags::NONE

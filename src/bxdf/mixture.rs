@@ -130,8 +130,7 @@ impl Mixture {
             s.pdf *= w;
             return Some(s);
         }
-        s.f = self.eval(wo, s.wi, mode);
-        s.pdf = self.pdf(wo, s.wi, mode);
+        (s.f, s.pdf) = self.eval_pdf(wo, s.wi, mode);
         if s.pdf > 0.0 { Some(s) } else { None }
     }
 
@@ -141,6 +140,20 @@ impl Mixture {
             .filter(|(_, l)| !l.flags().is_specular())
             .map(|(w, l)| w * l.pdf(wo, wi, mode))
             .sum()
+    }
+
+    /// (`eval`, `pdf`) in one pass over the lobes.
+    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> (Rgb, f32) {
+        let mut f = Rgb::BLACK;
+        let mut pdf = 0.0;
+        for (w, l) in self.components() {
+            if !l.flags().is_specular() {
+                let (fl, pl) = l.eval_pdf(wo, wi, mode);
+                f += fl;
+                pdf += w * pl;
+            }
+        }
+        (f, pdf)
     }
 
     /// The union of the lobes' flags.

@@ -51,7 +51,7 @@ mod mixture;
 mod specular;
 
 pub use ashikhmin_shirley::AshikhminShirley;
-pub use bsdf::{Bsdf, BsdfSample, Sidedness};
+pub use bsdf::{Bsdf, BsdfSample, LocalBsdf, Sidedness};
 pub use dielectric::SmoothDielectric;
 pub use fresnel::{Fresnel, Metal, fresnel_complex, fresnel_dielectric, fresnel_schlick};
 pub use lambert::Lambert;
@@ -375,7 +375,23 @@ impl Lobe {
         dispatch!(self, l => l.pdf(wo, wi, mode))
     }
 
+    /// (`eval`, `pdf`) of one pair, bit for bit the two calls' values.
+    /// The models whose two functions share work (the hemisphere test;
+    /// the half vector and the smooth-limit test of the microfacet
+    /// models) compute it once; the delta lobes skip both.
+    #[inline]
+    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> (Rgb, f32) {
+        match self {
+            Lobe::Lambert(l) => l.eval_pdf(wo, wi),
+            Lobe::Microfacet(l) => l.eval_pdf(wo, wi),
+            Lobe::RoughDielectric(l) => l.eval_pdf(wo, wi, mode),
+            Lobe::Specular(_) | Lobe::Dielectric(_) => (Rgb::BLACK, 0.0),
+            Lobe::AshikhminShirley(l) => (l.eval(wo, wi, mode), l.pdf(wo, wi, mode)),
+        }
+    }
+
     /// The kinds of scattering this lobe can produce.
+    #[inline]
     pub fn flags(&self) -> BxdfFlags {
         dispatch!(self, l => l.flags())
     }
@@ -401,6 +417,7 @@ pub enum Bxdf {
 
 impl Bxdf {
     /// f(wo, wi) in sr⁻¹, without the cosine; 0 for delta lobes.
+    #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> Rgb {
         match self {
             Bxdf::Lobe(l) => l.eval(wo, wi, mode),
@@ -410,6 +427,7 @@ impl Bxdf {
 
     /// Samples `wi` given `wo`, with `uc` for the lobe choice and `u` for
     /// the direction (see the module doc for `f` and `pdf`).
+    #[inline]
     pub fn sample(&self, wo: Vec3, uc: f32, u: Vec2, mode: TransportMode) -> Option<BxdfSample> {
         match self {
             Bxdf::Lobe(l) => l.sample(wo, uc, u, mode),
@@ -419,6 +437,7 @@ impl Bxdf {
 
     /// Density of [`Bxdf::sample`] per steradian of `wi`; 0 for delta
     /// lobes.
+    #[inline]
     pub fn pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> f32 {
         match self {
             Bxdf::Lobe(l) => l.pdf(wo, wi, mode),
@@ -426,7 +445,20 @@ impl Bxdf {
         }
     }
 
+    /// (`eval`, `pdf`) of one pair in one call, the same values as the
+    /// two calls: next-event estimation with MIS needs both for every
+    /// light sample (pbrt-v4 calls `f` and `PDF`; Mitsuba 3 has
+    /// `eval_pdf` for the shared work).
+    #[inline]
+    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> (Rgb, f32) {
+        match self {
+            Bxdf::Lobe(l) => l.eval_pdf(wo, wi, mode),
+            Bxdf::Mixture(m) => m.eval_pdf(wo, wi, mode),
+        }
+    }
+
     /// The kinds of scattering this BxDF can produce.
+    #[inline]
     pub fn flags(&self) -> BxdfFlags {
         match self {
             Bxdf::Lobe(l) => l.flags(),

@@ -28,7 +28,7 @@
 
 use super::estimate::{LightDraw, MisWeights, emission_found, environment_found, sample_light};
 use super::{Integrator, LiSample, RayKind, TraceContext};
-use crate::bxdf::{Bsdf, TransportMode};
+use crate::bxdf::{LocalBsdf, TransportMode};
 use crate::color::Rgb;
 use crate::film::Aovs;
 use crate::geometry::Ray;
@@ -63,7 +63,8 @@ impl Integrator for DirectLighting {
         let aovs = Aovs::at(cx.scene, &it);
         let mut l = cx.scene.le(&it);
         if cx.settings.max_depth >= 2 {
-            if let Some(bsdf) = cx.scene.bsdf(&it) {
+            let mut scratch = None;
+            if let Some(bsdf) = cx.scene.bsdf(&it, &mut scratch) {
                 let (from_lights, from_bsdf) = direct_light(cx, &it, &bsdf);
                 // In the path tracer's order of additions, so that both
                 // give the same image from the same numbers.
@@ -77,7 +78,7 @@ impl Integrator for DirectLighting {
 
 /// The two-strategy estimate of direct light at `it` (module doc): the
 /// light-sampling and the BSDF-sampling sums, each divided by its count.
-fn direct_light(cx: &mut TraceContext<'_>, it: &Interaction, bsdf: &Bsdf) -> (Rgb, Rgb) {
+fn direct_light(cx: &mut TraceContext<'_>, it: &Interaction, bsdf: &LocalBsdf) -> (Rgb, Rgb) {
     let mis = mis_weights(cx.settings, cx.settings.bsdf_samples);
     let ctx = it.light_context(bsdf);
     let mut from_lights = Rgb::BLACK;
@@ -91,7 +92,7 @@ fn direct_light(cx: &mut TraceContext<'_>, it: &Interaction, bsdf: &Bsdf) -> (Rg
     for _ in 0..mis.n_bsdf {
         let uc = cx.sampler.next_1d();
         let u = cx.sampler.next_2d();
-        let Some(bs) = bsdf.sample(it.wo, uc, u, TransportMode::Radiance) else {
+        let Some(bs) = bsdf.sample(uc, u, TransportMode::Radiance) else {
             continue;
         };
         let p_b = (!bs.is_specular()).then_some(bs.pdf);

@@ -32,13 +32,14 @@
 //! spot, …, directional) can only be found by light sampling (weight 1),
 //! a delta lobe (mirror, smooth glass or metal) only by BSDF sampling
 //! (weight 1). So all four strategies estimate the same integral, and they
-//! differ only in variance. `p_b` comes from [`Bsdf::pdf`], the density of
-//! the BSDF's non-delta part (a mixture's whole one-sample density).
+//! differ only in variance. `p_b` comes from [`LocalBsdf::eval_pdf`], the
+//! density of the BSDF's non-delta part (a mixture's whole one-sample
+//! density), evaluated with `f` in one call.
 
 use glam::{Vec2, Vec3};
 
 use super::TraceContext;
-use crate::bxdf::{Bsdf, TransportMode};
+use crate::bxdf::{LocalBsdf, TransportMode};
 use crate::color::Rgb;
 use crate::light::LightSampleContext;
 use crate::render::Strategy;
@@ -122,7 +123,7 @@ impl LightDraw {
 pub fn sample_light(
     cx: &mut TraceContext<'_>,
     it: &Interaction,
-    bsdf: &Bsdf,
+    bsdf: &LocalBsdf,
     ctx: &LightSampleContext,
     mis: &MisWeights,
     u: LightDraw,
@@ -137,7 +138,12 @@ pub fn sample_light(
     let Some(ls) = light.sample_li(ctx, u.point) else {
         return Rgb::BLACK;
     };
-    let f = bsdf.eval_cos(it.wo, ls.wi, TransportMode::Radiance);
+    // The BSDF density is only needed for MIS, which delta lights skip.
+    let (f, p_b) = if ls.is_delta {
+        (bsdf.eval_cos(ls.wi, TransportMode::Radiance), 0.0)
+    } else {
+        bsdf.eval_pdf(ls.wi, TransportMode::Radiance)
+    };
     let p_l = chosen.pmf * ls.pdf;
     if f.is_black() || p_l.is_nan() || p_l <= 0.0 {
         return Rgb::BLACK;
@@ -145,7 +151,7 @@ pub fn sample_light(
     let w = if ls.is_delta {
         1.0
     } else {
-        mis.light(p_l, bsdf.pdf(it.wo, ls.wi, TransportMode::Radiance))
+        mis.light(p_l, p_b)
     };
     if w == 0.0 || cx.occluded(&it.shadow_ray(&ls)) {
         return Rgb::BLACK;

@@ -102,7 +102,7 @@ use super::{
     FIRST_INTEGRATOR_DIMENSION, Integrator, LiSample, RayKind, SEGMENT_LIMIT, TraceContext,
     rr_survival,
 };
-use crate::bxdf::{Bsdf, TransportMode};
+use crate::bxdf::{LocalBsdf, TransportMode};
 use crate::color::Rgb;
 use crate::film::Aovs;
 use crate::geometry::Ray;
@@ -194,7 +194,8 @@ impl LightTracer {
             let Some(it) = cx.intersect(&ray, RayKind::Bounce) else {
                 return;
             };
-            let Some(bsdf) = cx.scene.bsdf(&it) else {
+            let mut scratch = None;
+            let Some(bsdf) = cx.scene.bsdf(&it, &mut scratch) else {
                 return;
             };
             // Connect to the camera: a path of depth + 1 segments.
@@ -205,8 +206,7 @@ impl LightTracer {
                 return;
             }
             // Scatter with the adjoint BSDF.
-            let Some(bs) = bsdf.sample(it.wo, u.lobe, u.direction, TransportMode::Importance)
-            else {
+            let Some(bs) = bsdf.sample(u.lobe, u.direction, TransportMode::Importance) else {
                 return;
             };
             beta *= bs.weight();
@@ -241,7 +241,7 @@ fn count_non_finite(beta: Rgb, cx: &mut TraceContext<'_>) {
 /// in W) to a lens point chosen by `u_lens`, if the camera sees it.
 fn connect_to_camera(
     it: &Interaction,
-    bsdf: &Bsdf,
+    bsdf: &LocalBsdf,
     beta: Rgb,
     u_lens: Vec2,
     cx: &mut TraceContext<'_>,
@@ -257,7 +257,7 @@ fn connect_to_camera(
     if !(cs.distance >= t_near && cs.distance <= params.far_clip / cos_lens) {
         return;
     }
-    let f = bsdf.eval_cos(it.wo, cs.wi, TransportMode::Importance);
+    let f = bsdf.eval_cos(cs.wi, TransportMode::Importance);
     if f.is_black() {
         return;
     }

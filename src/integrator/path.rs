@@ -143,7 +143,8 @@ impl Integrator for PathTracer {
             if segments >= max_depth {
                 break;
             }
-            let Some(bsdf) = cx.scene.bsdf(&it) else {
+            let mut scratch = None;
+            let Some(bsdf) = cx.scene.bsdf(&it, &mut scratch) else {
                 break;
             };
             let ctx = it.light_context(&bsdf);
@@ -162,7 +163,7 @@ impl Integrator for PathTracer {
             let uc = cx.sampler.next_1d();
             let u = cx.sampler.next_2d();
             let u_rr = cx.sampler.next_1d();
-            let Some(bs) = bsdf.sample(it.wo, uc, u, TransportMode::Radiance) else {
+            let Some(bs) = bsdf.sample(uc, u, TransportMode::Radiance) else {
                 break;
             };
             beta *= bs.weight();

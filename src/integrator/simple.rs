@@ -54,7 +54,8 @@ impl Integrator for SimpleDirect {
         if cx.settings.max_depth < 2 {
             return LiSample { l, aovs };
         }
-        let Some(bsdf) = cx.scene.bsdf(&it) else {
+        let mut scratch = None;
+        let Some(bsdf) = cx.scene.bsdf(&it, &mut scratch) else {
             return LiSample { l, aovs };
         };
         if !bsdf.has_non_specular() {
@@ -67,7 +68,7 @@ impl Integrator for SimpleDirect {
         let Some(ls) = light.sample_li(&ctx, u_light) else {
             return LiSample { l, aovs };
         };
-        let f = bsdf.eval_cos(it.wo, ls.wi, TransportMode::Radiance);
+        let f = bsdf.eval_cos(ls.wi, TransportMode::Radiance);
         if f.is_black() || cx.occluded(&it.shadow_ray(&ls)) {
             return LiSample { l, aovs };
         }

@@ -344,8 +344,8 @@ fn combine(lobes: &[Lobe], weights: &Option<Vec<f32>>) -> Result<Option<Bxdf>, B
 }
 
 /// What a material evaluates to per hit. The fixed BxDF is kept inline
-/// (one per material, copied per hit) rather than boxed, to save a pointer
-/// chase on every hit.
+/// (one per material, borrowed per hit by [`Material::bxdf_ref`]) rather
+/// than boxed, to save a pointer chase on every hit.
 #[derive(Clone, Debug)]
 #[allow(clippy::large_enum_variant)]
 enum Model {
@@ -433,6 +433,19 @@ impl Material {
                     many => Mixture::with_weights(many).ok().map(Bxdf::Mixture),
                 }
             }
+        }
+    }
+
+    /// The BxDF at `uv` as [`Material::bxdf`] gives it, without copying
+    /// a fixed one: a reference into the material, or — for a textured
+    /// material — the BxDF built into `scratch`, which the result then
+    /// borrows. Per-hit BSDFs borrow their BxDF this way (a BxDF is up to
+    /// ~250 bytes; copying it per hit was measurable).
+    #[inline]
+    pub fn bxdf_ref<'a>(&'a self, uv: Vec2, scratch: &'a mut Option<Bxdf>) -> Option<&'a Bxdf> {
+        match &self.model {
+            Model::Fixed(b) => Some(b),
+            _ => Some(scratch.insert(self.bxdf(uv)?)),
         }
     }
 

@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! scene.intersect(accel, &ray)         -> Option<Interaction>   first hit, with ns, uv, material
-//! scene.bsdf(&it)                      -> Option<Bsdf>          None: the surface scatters nothing
+//! scene.bsdf(&it, &mut scratch)        -> Option<LocalBsdf>     the BSDF seen from it.wo; None: black
 //! scene.le(&it)                        -> Rgb                   radiance the hit surface emits toward it.wo
 //! scene.emitter(&it)                   -> Option<(usize, &Light)>  the light of the hit primitive
 //! scene.environment_radiance(d)        -> Rgb                   Σ le(d) over the infinite lights (escaped ray)
@@ -18,10 +18,12 @@
 //!
 //! Conventions:
 //!
-//! - **`Bsdf` values include the cosine** ([`Bsdf::eval_cos`],
+//! - **BSDF values include the cosine** ([`LocalBsdf::eval_cos`],
 //!   `BsdfSample::f_cos`); directions are world space, `it.wo` points back
-//!   along the ray. The BSDF is built per hit from the material (textures
-//!   evaluated at `it.uv`) with the shading normal `it.ns`, the front
+//!   along the ray. The BSDF is built per hit, its shading frame for
+//!   `it.wo` once, borrowing the material's BxDF (a textured one is built
+//!   at `it.uv` into the caller's `scratch: Option<Bxdf>`), with the
+//!   shading normal `it.ns`, the front
 //!   `it.ng`, the material's sidedness (scene materials one-sided unless
 //!   `two_sided`, OBJ materials two-sided) and, for anisotropic models
 //!   only, a tangent: ∂p/∂u where the mesh has texture coordinates (or
@@ -54,7 +56,7 @@ use super::desc::SceneDesc;
 use super::material::Material;
 use super::obj::ObjAttribute;
 use crate::accel::{Accel, PreparedGeometry, PreparedShape, SurfaceHit, surface_hit};
-use crate::bxdf::Bsdf;
+use crate::bxdf::{Bsdf, Bxdf, LocalBsdf};
 use crate::color::Rgb;
 use crate::geometry::spawn::{spawn_ray_between, spawn_ray_to_point};
 use crate::geometry::{Aabb, Ray};
@@ -135,7 +137,7 @@ impl Interaction {
     /// The receiver as lights see it: position, error bound and — for a
     /// BSDF that only reflects — the geometric normal on `wo`'s side.
     #[inline]
-    pub fn light_context(&self, bsdf: &Bsdf) -> LightSampleContext {
+    pub fn light_context(&self, bsdf: &LocalBsdf) -> LightSampleContext {
         let n = if self.front { self.ng } else { -self.ng };
         LightSampleContext {
             p: self.hit.p,
@@ -237,18 +239,26 @@ impl Scene {
         &self.materials[it.material as usize]
     }
 
-    /// The BSDF at `it` (see the module doc); `None` where the surface
-    /// scatters nothing (black emitters, `type = "none"`).
+    /// The BSDF at `it` seen from `it.wo`, its frame built once for the
+    /// vertex (see the module doc); `None` where the surface scatters
+    /// nothing (black emitters, `type = "none"`) or nothing toward `it.wo`
+    /// (the back of a one-sided surface, `wo` in its plane). The BxDF is
+    /// borrowed, not copied: from the material, or for a textured
+    /// material from `scratch`, where it is built for `it.uv`.
     #[inline]
-    pub fn bsdf(&self, it: &Interaction) -> Option<Bsdf> {
+    pub fn bsdf<'a>(
+        &'a self,
+        it: &Interaction,
+        scratch: &'a mut Option<Bxdf>,
+    ) -> Option<LocalBsdf<'a>> {
         let m = self.material(it);
-        let bxdf = m.bxdf(it.uv)?;
+        let bxdf = m.bxdf_ref(it.uv, scratch)?;
         let tangent = if m.is_anisotropic() {
             self.tangent(it)
         } else {
             None
         };
-        Some(Bsdf::new(bxdf, it.ns, it.ng, tangent, m.sidedness))
+        Bsdf::new(bxdf, it.ns, it.ng, tangent, m.sidedness).at(it.wo)
     }
 
     /// ∂p/∂u at the hit: from the triangle's texture coordinates, or ∂p/∂φ

@@ -146,13 +146,13 @@ impl MicrofacetReflection {
         if wi_up.z <= 0.0 {
             return None;
         }
-        let pdf = self.pdf_upper(wo_up, wi_up);
+        let (f, pdf) = self.eval_pdf_upper(wo_up, wi_up);
         if !(pdf > 0.0 && pdf.is_finite()) {
             return None;
         }
         Some(BxdfSample {
             wi: if flip { flip_z(wi_up) } else { wi_up },
-            f: self.f_upper(wo_up, wi_up),
+            f,
             pdf,
             flags: BxdfFlags::GLOSSY_REFLECTION,
             eta: 1.0,
@@ -169,6 +169,41 @@ impl MicrofacetReflection {
         } else {
             self.pdf_upper(wo, wi)
         }
+    }
+
+    /// (`eval`, `pdf`) with one smooth-limit and hemisphere test and one
+    /// half vector (the same values as the two calls).
+    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
+        if self.smooth().is_some() || !same_hemisphere(wo, wi) {
+            return (Rgb::BLACK, 0.0);
+        }
+        if wo.z < 0.0 {
+            self.eval_pdf_upper(flip_z(wo), flip_z(wi))
+        } else {
+            self.eval_pdf_upper(wo, wi)
+        }
+    }
+
+    /// (`f_upper`, `pdf_upper`) with one half vector.
+    fn eval_pdf_upper(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
+        let wh = wo + wi;
+        if wh == Vec3::ZERO {
+            return (Rgb::BLACK, 0.0);
+        }
+        let wh = wh.normalize();
+        let cos_oh = wo.dot(wh);
+        let pdf = if cos_oh <= 0.0 {
+            0.0
+        } else {
+            self.distribution.pdf_wm(wo, wh) / (4.0 * cos_oh)
+        };
+        let d = self.distribution.d(wh);
+        if d == 0.0 {
+            return (Rgb::BLACK, pdf);
+        }
+        let g = self.distribution.g(wo, wi, self.masking);
+        let f = self.fresnel.eval(cos_oh);
+        (self.scale * f * (d * g / (4.0 * wo.z * wi.z)), pdf)
     }
 
     /// Glossy reflection (specular when effectively smooth).

@@ -195,13 +195,13 @@ impl RoughDielectric {
         };
         // f and pdf from the same formulas as eval/pdf, so they agree.
         let wi = wi.normalize();
-        let pdf = self.pdf(wo, wi, mode);
+        let (f, pdf) = self.eval_pdf(wo, wi, mode);
         if !(pdf > 0.0 && pdf.is_finite()) {
             return None;
         }
         Some(BxdfSample {
             wi,
-            f: self.eval(wo, wi, mode),
+            f,
             pdf,
             flags,
             eta,
@@ -227,6 +227,43 @@ impl RoughDielectric {
                 return 0.0;
             }
             pdf_wm * wi.dot(wm).abs() / (denom * denom) * pt
+        }
+    }
+
+    /// (`eval`, `pdf`) with one half vector and one Fresnel term (the same
+    /// values as the two calls).
+    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> (Rgb, f32) {
+        if self.smooth().is_some() {
+            return (Rgb::BLACK, 0.0);
+        }
+        let Some((wm, etap, is_reflection)) = self.half_vector(wo, wi) else {
+            return (Rgb::BLACK, 0.0);
+        };
+        let dist = self.dist();
+        let f = fresnel_dielectric(wo.dot(wm), self.eta);
+        let (pr, pt) = self.lobe_probabilities(f);
+        let pdf_wm = self.distribution.pdf_wm(wo, wm);
+        let d = dist.d(wm);
+        let g = dist.g(wo, wi, self.masking);
+        if is_reflection {
+            let value = self.reflectance * (d * g * f / (4.0 * wo.z * wi.z).abs());
+            (value, pdf_wm / (4.0 * wo.dot(wm).abs()) * pr)
+        } else {
+            let denom = wi.dot(wm) + wo.dot(wm) / etap;
+            let pdf = if denom == 0.0 {
+                0.0
+            } else {
+                pdf_wm * wi.dot(wm).abs() / (denom * denom) * pt
+            };
+            let denom2 = denom * denom * wi.z * wo.z;
+            if denom2 == 0.0 {
+                return (Rgb::BLACK, pdf);
+            }
+            let mut ft = d * g * (1.0 - f) * (wi.dot(wm) * wo.dot(wm) / denom2).abs();
+            if mode == TransportMode::Radiance {
+                ft /= etap * etap;
+            }
+            (self.transmittance * ft, pdf)
         }
     }
 
