@@ -17,7 +17,7 @@
 //!   costs one more rounding, bounded by `γ(2)·|p|` (our spheres are stored
 //!   in world space, where pbrt applies its transformation error bound).
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A, Vec3Swizzles};
 
 use super::{Hit, PreparedGeometry, PreparedShape};
 use crate::geometry::float::gamma;
@@ -89,7 +89,12 @@ pub fn surface_hit(geometry: &PreparedGeometry, ray: &Ray, hit: &Hit) -> Surface
             let i = mesh.kept_index(hit.prim_id).unwrap_or_else(|| {
                 panic!("hit names face {} not in mesh {}", hit.prim_id, hit.geom_id)
             });
-            let [v0, v1, v2] = mesh.vertices(i);
+            // The vertices as stored (16-byte lanes): the per-axis
+            // arithmetic below runs on all three axes at once, with the
+            // same IEEE operations in the same order as the scalar form
+            // (so the same bits), about a third of the instructions.
+            let [a0, a1, a2] = mesh.triangles()[i].map(|k| mesh.positions[k as usize]);
+            let (v0, v1, v2) = (Vec3::from(a0), Vec3::from(a1), Vec3::from(a2));
             let (t, b0, b1, b2) =
                 match TriangleRay::new(ray).intersect(v0, v1, v2, f32::NEG_INFINITY, f32::INFINITY)
                 {
@@ -100,9 +105,10 @@ pub fn surface_hit(geometry: &PreparedGeometry, ray: &Ray, hit: &Hit) -> Surface
                         (hit.t, 1.0 - u - v, u, v)
                     }
                 };
-            let p = b0 * v0 + b1 * v1 + b2 * v2;
-            let p_abs_sum = (b0 * v0).abs() + (b1 * v1).abs() + (b2 * v2).abs();
-            let ng = robust_normalize((v1 - v0).cross(v2 - v0));
+            let (w0, w1, w2) = (b0 * a0, b1 * a1, b2 * a2);
+            let p = Vec3::from(w0 + w1 + w2);
+            let p_abs_sum = Vec3::from(w0.abs() + w1.abs() + w2.abs());
+            let ng = robust_normalize(cross(a1 - a0, a2 - a0));
             // The bound above is per axis, relative to the vertices' own
             // coordinates in that axis. A triangle whose plane is nearly
             // axis-aligned but not exactly (a rotated rectangle: y ≈ 1e-7
@@ -113,7 +119,7 @@ pub fn surface_hit(geometry: &PreparedGeometry, ray: &Ray, hit: &Hit) -> Surface
             // spawned shadow rays re-hit the surface at t ≈ 1e-8. Adding
             // γ(7)·max‖vᵢ‖∞ to every axis covers that error in all
             // directions (tests/render_analytic.rs found it).
-            let magnitude = v0.abs().max(v1.abs()).max(v2.abs()).max_element();
+            let magnitude = a0.abs().max(a1.abs()).max(a2.abs()).max_element();
             let p_error = gamma(7) * p_abs_sum + Vec3::splat(gamma(7) * magnitude);
             (t, p, p_error, ng, (b1, b2))
         }
@@ -135,7 +141,7 @@ pub fn surface_hit(geometry: &PreparedGeometry, ray: &Ray, hit: &Hit) -> Surface
             let local = local * (s.radius / local.length());
             let p = s.center + local;
             let p_error = gamma(5) * local.abs() + gamma(2) * p.abs();
-            (t, p, p_error, robust_normalize(local), (0.0, 0.0))
+            (t, p, p_error, robust_normalize(local.into()), (0.0, 0.0))
         }
     };
     SurfaceHit {
@@ -150,13 +156,23 @@ pub fn surface_hit(geometry: &PreparedGeometry, ray: &Ray, hit: &Hit) -> Surface
 }
 
 /// `v / |v|`, scaled first so that tiny or huge vectors neither underflow
-/// nor overflow in `|v|²`.
+/// nor overflow in `|v|²`. Rounds as `Vec3::normalize` (a multiplication
+/// by 1/|v|, not `Vec3A::normalize`'s division).
 #[inline]
-fn robust_normalize(v: Vec3) -> Vec3 {
+fn robust_normalize(v: Vec3A) -> Vec3 {
     let m = v.abs().max_element();
     if m > 0.0 && m.is_finite() {
-        (v / m).normalize()
+        let u = v / m;
+        Vec3::from(u * (1.0 / u.length()))
     } else {
-        v.normalize_or_zero()
+        Vec3::from(v).normalize_or_zero()
     }
+}
+
+/// `a × b` with a separate multiply and subtract per term, as
+/// `Vec3::cross` (glam's `Vec3A::cross` fuses them when FMA is enabled,
+/// which would round differently).
+#[inline]
+fn cross(a: Vec3A, b: Vec3A) -> Vec3A {
+    a.yzx() * b.zxy() - a.zxy() * b.yzx()
 }

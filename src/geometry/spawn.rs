@@ -29,8 +29,15 @@ pub const SHADOW_EPSILON: f32 = 1.0e-4;
 /// at a vertex at the origin) still moves the origin off the surface.
 #[inline]
 pub fn offset_ray_origin(p: Vec3, p_error: Vec3, ng: Vec3, w: Vec3) -> Vec3 {
+    offset_ray_origin_to(p, p_error, ng, w.dot(ng) < 0.0)
+}
+
+/// [`offset_ray_origin`] with the side given: `below` for the side
+/// opposite `ng` (`w·ng < 0`), for a caller that knows the sign already.
+#[inline]
+pub fn offset_ray_origin_to(p: Vec3, p_error: Vec3, ng: Vec3, below: bool) -> Vec3 {
     let d = ng.abs().dot(p_error);
-    let side = if w.dot(ng) < 0.0 { -ng } else { ng };
+    let side = if below { -ng } else { ng };
     let mut po = (p + d * side).to_array();
     let side = side.to_array();
     for i in 0..3 {
@@ -56,8 +63,7 @@ pub fn spawn_ray(p: Vec3, p_error: Vec3, ng: Vec3, w: Vec3) -> Ray {
 /// between the two points.
 #[inline]
 pub fn spawn_ray_to_point(p: Vec3, p_error: Vec3, ng: Vec3, target: Vec3) -> Ray {
-    let o = offset_ray_origin(p, p_error, ng, target - p);
-    Ray::segment(o, target - o, 0.0, 1.0 - SHADOW_EPSILON)
+    segment_to_point(offset_ray_origin(p, p_error, ng, target - p), target)
 }
 
 /// A ray between two surface points, each offset off its own surface toward
@@ -66,8 +72,24 @@ pub fn spawn_ray_to_point(p: Vec3, p_error: Vec3, ng: Vec3, target: Vec3) -> Ray
 #[inline]
 pub fn spawn_ray_between(from: (Vec3, Vec3, Vec3), to: (Vec3, Vec3, Vec3)) -> Ray {
     let o = offset_ray_origin(from.0, from.1, from.2, to.0 - from.0);
-    let target = offset_ray_origin(to.0, to.1, to.2, o - to.0);
+    segment_to_surface(o, to)
+}
+
+/// The segment of [`spawn_ray_to_point`] from an origin `o` already
+/// offset off its surface toward `target` (a path vertex computes its
+/// offset origin once for all the rays it spawns).
+#[inline]
+pub fn segment_to_point(o: Vec3, target: Vec3) -> Ray {
     Ray::segment(o, target - o, 0.0, 1.0 - SHADOW_EPSILON)
+}
+
+/// The segment of [`spawn_ray_between`] from an origin `o` already offset
+/// off its surface toward `to = (p, p_error, ng)`; the far end is offset
+/// off `to`'s surface toward `o`.
+#[inline]
+pub fn segment_to_surface(o: Vec3, to: (Vec3, Vec3, Vec3)) -> Ray {
+    let target = offset_ray_origin(to.0, to.1, to.2, o - to.0);
+    segment_to_point(o, target)
 }
 
 #[cfg(test)]

@@ -60,7 +60,7 @@ impl Integrator for DirectLighting {
                 aovs: Aovs::default(),
             };
         };
-        let aovs = Aovs::at(cx.scene, &it);
+        let aovs = cx.first_hit_aovs(&it);
         let mut l = cx.scene.le(&it);
         if cx.settings.max_depth >= 2 {
             let mut scratch = None;

@@ -293,7 +293,7 @@ impl Integrator for LightTracer {
                 aovs: Aovs::default(),
             };
         };
-        let aovs = Aovs::at(cx.scene, &it);
+        let aovs = cx.first_hit_aovs(&it);
         let l = if cx.settings.max_depth >= 1 {
             cx.scene.le(&it)
         } else {

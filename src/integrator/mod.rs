@@ -14,9 +14,10 @@
 //! - **debug** integrators (albedo, normal, depth, ao) return a value of
 //!   the first hit.
 //!
-//! Every integrator returns the first hit's AOVs ([`Aovs::at`]) with its
-//! radiance, so the render loop writes albedo/normal/depth layers for any
-//! integrator.
+//! Every integrator returns the first hit's AOVs ([`Aovs::at`], through
+//! [`TraceContext::first_hit_aovs`]: only when some are requested) with
+//! its radiance, so the render loop writes albedo/normal/depth layers for
+//! any integrator.
 //!
 //! # Sample dimensions
 //!
@@ -145,6 +146,18 @@ impl TraceContext<'_> {
     pub fn occluded(&mut self, ray: &Ray) -> bool {
         self.counters.count(RayKind::Shadow);
         self.accel.occluded(ray)
+    }
+
+    /// The AOVs of the first hit `it` ([`Aovs::at`]) if the settings ask
+    /// for any, else the default: the render loop only stores them when
+    /// asked, and the albedo (a texture lookup) is not free per sample.
+    #[inline]
+    pub fn first_hit_aovs(&self, it: &Interaction) -> Aovs {
+        if self.settings.aovs.any() {
+            Aovs::at(self.scene, it)
+        } else {
+            Aovs::default()
+        }
     }
 
     /// Deposits `c` at raster position `raster` of the full image (light

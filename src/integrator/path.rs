@@ -133,7 +133,7 @@ impl Integrator for PathTracer {
                 break;
             };
             if segments == 1 {
-                aovs = Aovs::at(cx.scene, &it);
+                aovs = cx.first_hit_aovs(&it);
             }
             l += beta
                 * match &prev {

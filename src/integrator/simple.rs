@@ -49,7 +49,7 @@ impl Integrator for SimpleDirect {
                 aovs: Aovs::default(),
             };
         };
-        let aovs = Aovs::at(cx.scene, &it);
+        let aovs = cx.first_hit_aovs(&it);
         let mut l = cx.scene.le(&it);
         if cx.settings.max_depth < 2 {
             return LiSample { l, aovs };

@@ -58,7 +58,9 @@ use super::obj::ObjAttribute;
 use crate::accel::{Accel, PreparedGeometry, PreparedShape, SurfaceHit, surface_hit};
 use crate::bxdf::{Bsdf, Bxdf, LocalBsdf};
 use crate::color::Rgb;
-use crate::geometry::spawn::{spawn_ray_between, spawn_ray_to_point};
+use crate::geometry::spawn::{
+    offset_ray_origin, offset_ray_origin_to, segment_to_point, segment_to_surface,
+};
 use crate::geometry::{Aabb, Ray};
 use crate::light::{Light, LightLiSample, LightSampleContext, LightSet};
 use crate::render::Settings;
@@ -105,32 +107,54 @@ pub struct Interaction {
     pub material: u32,
     /// Whether `wo` is on the front (`wo · ng > 0`).
     pub front: bool,
+    /// `hit.p` offset off the surface to `wo`'s side
+    /// ([`offset_ray_origin`]), the origin of every ray the vertex spawns
+    /// to that side: computed once per hit rather than once per ray.
+    origin: Vec3,
+    /// Whether `origin` is on the side opposite `hit.ng`, by the test
+    /// `offset_ray_origin` makes (`wo · hit.ng < 0`).
+    origin_below: bool,
 }
 
 impl Interaction {
+    /// The origin of a ray leaving the surface along (or toward a point
+    /// along) `w`: [`offset_ray_origin`]`(p, p_error, hit.ng, w)`, the
+    /// precomputed one when `w` leaves on `wo`'s side (every reflection).
+    #[inline]
+    fn origin_toward(&self, w: Vec3) -> Vec3 {
+        let h = &self.hit;
+        if (w.dot(h.ng) < 0.0) == self.origin_below {
+            self.origin
+        } else {
+            offset_ray_origin(h.p, h.p_error, h.ng, w)
+        }
+    }
+
     /// A ray leaving the surface along `w`.
     #[inline]
     pub fn spawn_ray(&self, w: Vec3) -> Ray {
-        self.hit.spawn_ray(w)
+        Ray::new(self.origin_toward(w), w)
     }
 
     /// A shadow ray from the surface to the point `target`.
+    #[inline]
     pub fn spawn_ray_to(&self, target: Vec3) -> Ray {
-        self.hit.spawn_ray_to(target)
+        segment_to_point(self.origin_toward(target - self.hit.p), target)
     }
 
     /// The visibility ray for a light sample: to the sampled point (offset
     /// off both surfaces for area and sphere lights), or along `wi`
-    /// without end for lights at infinity.
+    /// without end for lights at infinity. The same rays as
+    /// `spawn::spawn_ray_between` and friends from the hit.
     #[inline]
     pub fn shadow_ray(&self, ls: &LightLiSample) -> Ray {
-        let h = &self.hit;
         match ls.target {
             Some(t) if t.n != Vec3::ZERO => {
-                spawn_ray_between((h.p, h.p_error, h.ng), (t.p, t.p_error, t.n))
+                let o = self.origin_toward(t.p - self.hit.p);
+                segment_to_surface(o, (t.p, t.p_error, t.n))
             }
-            Some(t) => spawn_ray_to_point(h.p, h.p_error, h.ng, t.p),
-            None => h.spawn_ray(ls.wi),
+            Some(t) => self.spawn_ray_to(t.p),
+            None => self.spawn_ray(ls.wi),
         }
     }
 
@@ -205,11 +229,15 @@ impl Scene {
             .and_then(|a| interpolate(a, f, b))
             .and_then(Vec3::try_normalize)
             .filter(|n| n.is_finite());
-        let (ng, ns) = match interpolated {
-            Some(n) if n.dot(hit.ng) < 0.0 => (-hit.ng, n),
-            Some(n) => (hit.ng, n),
-            None => (hit.ng, hit.ng),
+        let (flipped, ns) = match interpolated {
+            Some(n) => (n.dot(hit.ng) < 0.0, n),
+            None => (false, hit.ng),
         };
+        let ng = if flipped { -hit.ng } else { hit.ng };
+        // wo·ng is ±(wo·hit.ng) exactly: one product serves the front test
+        // and the side of the spawn origin.
+        let cos_o = wo.dot(hit.ng);
+        let origin_below = cos_o < 0.0;
         let uv = match &self.geometry.shapes[hit.geom_id as usize] {
             PreparedShape::Spheres(_) => sphere_uv(hit.ng),
             PreparedShape::Mesh(_) => info
@@ -229,7 +257,9 @@ impl Scene {
             ns,
             uv,
             material,
-            front: wo.dot(ng) > 0.0,
+            front: if flipped { origin_below } else { cos_o > 0.0 },
+            origin: offset_ray_origin_to(hit.p, hit.p_error, hit.ng, origin_below),
+            origin_below,
         }
     }
 
