@@ -188,6 +188,28 @@ impl<'a> Bsdf<'a> {
         }
     }
 
+    /// [`Bsdf::new`] for normals the caller guarantees unit, finite, and
+    /// with `ns` on `ng`'s side (as [`crate::scene::Interaction`] holds
+    /// them), without normalising them again.
+    #[inline]
+    pub fn from_unit_normals(
+        bxdf: &'a Bxdf,
+        ns: Vec3,
+        ng: Vec3,
+        tangent: Option<Vec3>,
+        sidedness: Sidedness,
+    ) -> Bsdf<'a> {
+        debug_assert!((ng.length() - 1.0).abs() < 1e-4 && (ns.length() - 1.0).abs() < 1e-4);
+        debug_assert!(ns.dot(ng) >= 0.0, "ns {ns} behind ng {ng}");
+        Bsdf {
+            bxdf,
+            ns,
+            ng,
+            tangent,
+            sidedness,
+        }
+    }
+
     /// The BxDF.
     pub fn bxdf(&self) -> &'a Bxdf {
         self.bxdf

@@ -288,7 +288,7 @@ impl Scene {
         } else {
             None
         };
-        Bsdf::new(bxdf, it.ns, it.ng, tangent, m.sidedness).at(it.wo)
+        Bsdf::from_unit_normals(bxdf, it.ns, it.ng, tangent, m.sidedness).at(it.wo)
     }
 
     /// ∂p/∂u at the hit: from the triangle's texture coordinates, or ∂p/∂φ
