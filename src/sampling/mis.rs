@@ -20,13 +20,41 @@
 /// Balance-heuristic weight (β = 1) of strategy f against strategy g.
 #[inline]
 pub fn balance_heuristic(n_f: u32, pdf_f: f32, n_g: u32, pdf_g: f32) -> f32 {
-    weight::<1>(0, &[n_f, n_g], &[pdf_f, pdf_g])
+    weight_of_two::<1>(n_f, pdf_f, n_g, pdf_g)
 }
 
 /// Power-heuristic weight (β = 2) of strategy f against strategy g.
 #[inline]
 pub fn power_heuristic(n_f: u32, pdf_f: f32, n_g: u32, pdf_g: f32) -> f32 {
-    weight::<2>(0, &[n_f, n_g], &[pdf_f, pdf_g])
+    weight_of_two::<2>(n_f, pdf_f, n_g, pdf_g)
+}
+
+/// [`weight`] for two strategies, f the first: the same rules and the
+/// same f64 operations in the same order (so the same values), written
+/// out for the path tracer, which asks it twice per vertex — the slices
+/// and the counting loop of the general form cost about twice as much.
+#[inline]
+fn weight_of_two<const BETA: i32>(n_f: u32, pdf_f: f32, n_g: u32, pdf_g: f32) -> f32 {
+    let term = |n: u32, pdf: f32| -> f64 {
+        debug_assert!(pdf >= 0.0, "MIS density {pdf} is negative or NaN");
+        if n == 0 || pdf.is_nan() || pdf <= 0.0 {
+            0.0
+        } else {
+            f64::from(n) * f64::from(pdf)
+        }
+    };
+    let (f, g) = (term(n_f, pdf_f), term(n_g, pdf_g));
+    if f.is_infinite() || g.is_infinite() {
+        return match (f.is_infinite(), g.is_infinite()) {
+            (true, true) => 0.5,
+            (true, false) => 1.0,
+            _ => 0.0,
+        };
+    }
+    if f == 0.0 {
+        return 0.0;
+    }
+    (f.powi(BETA) / (f.powi(BETA) + g.powi(BETA))) as f32
 }
 
 /// Balance-heuristic weight of strategy `i` among `counts.len()` strategies
@@ -96,6 +124,35 @@ mod tests {
         // Counts weight the densities: 2·1 vs 1·2.
         assert_eq!(balance_heuristic(2, 1.0, 1, 2.0), 0.5);
         assert_eq!(power_heuristic(4, 0.5, 1, 1.0), 0.8);
+    }
+
+    #[test]
+    fn two_strategy_form_is_the_general_one() {
+        let points = uniform_points(4000, 23);
+        let mut pdfs: Vec<f32> = points
+            .iter()
+            .flat_map(|p| [10f32.powf(40.0 * p.x - 20.0), p.y])
+            .collect();
+        pdfs.extend([0.0, f32::INFINITY, f32::MAX, f32::MIN_POSITIVE, 1e-45]);
+        for (k, pair) in pdfs.windows(2).enumerate() {
+            let (n_f, n_g) = ((k % 3) as u32, 1 + (k % 2) as u32);
+            for (f, g) in [(pair[0], pair[1]), (pair[1], pair[0])] {
+                let counts = [n_f, n_g];
+                let densities = [f, g];
+                assert_eq!(
+                    power_heuristic(n_f, f, n_g, g).to_bits(),
+                    power_heuristic_multi(0, &counts, &densities).to_bits(),
+                    "power {counts:?} {densities:?}"
+                );
+                assert_eq!(
+                    balance_heuristic(n_f, f, n_g, g).to_bits(),
+                    balance_heuristic_multi(0, &counts, &densities).to_bits(),
+                    "balance {counts:?} {densities:?}"
+                );
+            }
+        }
+        // Both deltas share the weight.
+        assert_eq!(power_heuristic(1, f32::INFINITY, 2, f32::INFINITY), 0.5);
     }
 
     #[test]
