@@ -363,8 +363,10 @@ impl Lobe {
         dispatch!(self, l => l.eval(wo, wi, mode))
     }
 
-    /// Samples `wi` given `wo` (see the module doc).
-    #[inline]
+    /// Samples `wi` given `wo` (see the module doc). Always inlined, as
+    /// [`Lobe::eval_pdf`]: the dispatch is a jump, and a call with the
+    /// sample returned through memory cost as much as Lambert's sampling.
+    #[inline(always)]
     pub fn sample(&self, wo: Vec3, uc: f32, u: Vec2, mode: TransportMode) -> Option<BxdfSample> {
         dispatch!(self, l => l.sample(wo, uc, u, mode))
     }
@@ -379,7 +381,7 @@ impl Lobe {
     /// The models whose two functions share work (the hemisphere test;
     /// the half vector and the smooth-limit test of the microfacet
     /// models) compute it once; the delta lobes skip both.
-    #[inline]
+    #[inline(always)]
     pub fn eval_pdf(&self, wo: Vec3, wi: Vec3, mode: TransportMode) -> (Rgb, f32) {
         match self {
             Lobe::Lambert(l) => l.eval_pdf(wo, wi),
