@@ -17,7 +17,7 @@
 //!   costs one more rounding, bounded by `γ(2)·|p|` (our spheres are stored
 //!   in world space, where pbrt applies its transformation error bound).
 
-use glam::{Vec3, Vec3A, Vec3Swizzles};
+use glam::{Vec3, Vec3A, Vec3Swizzles, Vec4};
 
 use super::{Hit, PreparedGeometry, PreparedShape};
 use crate::geometry::float::gamma;
@@ -108,20 +108,9 @@ pub fn surface_hit(geometry: &PreparedGeometry, ray: &Ray, hit: &Hit) -> Surface
             let (w0, w1, w2) = (b0 * a0, b1 * a1, b2 * a2);
             let p = Vec3::from(w0 + w1 + w2);
             let p_abs_sum = Vec3::from(w0.abs() + w1.abs() + w2.abs());
-            let ng = robust_normalize(cross(a1 - a0, a2 - a0));
-            // The bound above is per axis, relative to the vertices' own
-            // coordinates in that axis. A triangle whose plane is nearly
-            // axis-aligned but not exactly (a rotated rectangle: y ≈ 1e-7
-            // with x, z ≈ 3) then gets a normal-direction bound of ~1e-14,
-            // far below the error of a ray–triangle test for a ray leaving
-            // it, which is relative to the largest coordinate (the
-            // translation to the ray origin and the shear mix the axes):
-            // spawned shadow rays re-hit the surface at t ≈ 1e-8. Adding
-            // γ(7)·max‖vᵢ‖∞ to every axis covers that error in all
-            // directions (tests/render_analytic.rs found it).
-            let magnitude = a0.abs().max(a1.abs()).max(a2.abs()).max_element();
-            let p_error = gamma(7) * p_abs_sum + Vec3::splat(gamma(7) * magnitude);
-            (t, p, p_error, ng, (b1, b2))
+            let face = mesh.face_constants(i);
+            let p_error = gamma(7) * p_abs_sum + Vec3::splat(face.w);
+            (t, p, p_error, face.truncate(), (b1, b2))
         }
         PreparedShape::Spheres(spheres) => {
             let i = spheres.kept_index(hit.prim_id).unwrap_or_else(|| {
@@ -153,6 +142,26 @@ pub fn surface_hit(geometry: &PreparedGeometry, ray: &Ray, hit: &Hit) -> Surface
         geom_id: hit.geom_id,
         prim_id: hit.prim_id,
     }
+}
+
+/// What [`surface_hit`] needs of a triangle besides the hit: its unit
+/// normal `(v1 − v0) × (v2 − v0)` (xyz) and the error term γ(7)·max‖vᵢ‖∞
+/// added to every axis of `p_error` (w). `PreparedMesh` stores it per face
+/// at build time, so a hit costs neither the normalisation nor the max.
+///
+/// The term: the per-axis bound γ(7)·Σ|bᵢvᵢ| is relative to the vertices'
+/// own coordinates in that axis. A triangle whose plane is nearly
+/// axis-aligned but not exactly (a rotated rectangle: y ≈ 1e-7 with
+/// x, z ≈ 3) then gets a normal-direction bound of ~1e-14, far below the
+/// error of a ray–triangle test for a ray leaving it, which is relative to
+/// the largest coordinate (the translation to the ray origin and the shear
+/// mix the axes): spawned shadow rays re-hit the surface at t ≈ 1e-8.
+/// Adding γ(7)·max‖vᵢ‖∞ to every axis covers that error in all directions
+/// (tests/render_analytic.rs found it).
+pub(crate) fn face_constants(v0: Vec3A, v1: Vec3A, v2: Vec3A) -> Vec4 {
+    let ng = robust_normalize(cross(v1 - v0, v2 - v0));
+    let magnitude = v0.abs().max(v1.abs()).max(v2.abs()).max_element();
+    ng.extend(gamma(7) * magnitude)
 }
 
 /// `v / |v|`, scaled first so that tiny or huge vectors neither underflow

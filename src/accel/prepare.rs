@@ -80,6 +80,10 @@ pub struct PreparedMesh {
     triangle_storage: Vec<[u32; 3]>,
     /// Input face index of each kept face; `None` when none was removed.
     face_ids: Option<Vec<u32>>,
+    /// Per kept face, what `surface_hit` derives from the vertices alone
+    /// ([`super::attributes::face_constants`]: the unit normal and an error
+    /// term), computed once here instead of at every hit: 16 bytes a face.
+    face_constants: Vec<Vec4>,
 }
 
 impl PreparedMesh {
@@ -118,6 +122,12 @@ impl PreparedMesh {
             Some(ids) => find_kept(ids, face_id),
             None => ((face_id as usize) < self.len()).then_some(face_id as usize),
         }
+    }
+
+    /// [`super::attributes::face_constants`] of kept face `i`.
+    #[inline]
+    pub(crate) fn face_constants(&self, i: usize) -> Vec4 {
+        self.face_constants[i]
     }
 
     /// The three vertices of kept face `i`.
@@ -288,11 +298,20 @@ fn prepare_mesh(
         }
     }
     let filtered = kept.len() != mesh.triangles.len();
+    let positions: Vec<Vec3A> = mesh.positions.iter().map(|&p| Vec3A::from(p)).collect();
+    let face_constants = kept
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|k| positions[k as usize]);
+            super::attributes::face_constants(a, b, c)
+        })
+        .collect();
     kept.push([0, 0, 0]);
     Ok(PreparedMesh {
-        positions: mesh.positions.iter().map(|&p| Vec3A::from(p)).collect(),
+        positions,
         triangle_storage: kept,
         face_ids: filtered.then_some(face_ids),
+        face_constants,
     })
 }
 
