@@ -256,7 +256,14 @@ impl<'a> Bsdf<'a> {
         if side < 0.0 && self.sidedness == Sidedness::OneSided && !flags.is_transmissive() {
             return None;
         }
-        let n = side * tilt(side * self.ns, side * self.ng, wo);
+        // Without a shading normal (ns = ng, every flat mesh) ns is always
+        // valid for the tilt — wo·ns = wo·ng and 2(wo·ng) − wo·ng ≥ m — and
+        // side·(side·ns) = ns exactly, so the test is skipped.
+        let n = if self.ns == self.ng {
+            self.ns
+        } else {
+            side * tilt(side * self.ns, side * self.ng, wo)
+        };
         let frame = match self
             .tangent
             .and_then(|t| (t - t.dot(n) * n).try_normalize())
@@ -414,14 +421,9 @@ impl<'a> LocalBsdf<'a> {
 /// ns·ng ≥ 0): `ns` itself if wo·ns > 0 and the mirror direction of `wo`
 /// about it is at least m = ½ min(wo·ng, 0.02) above the surface; else the
 /// first normal on the arc from ns to ng that satisfies both (bisection,
-/// 24 steps: the arc parameter to 6·10⁻⁸). Without a shading normal
-/// (ns = ng, every flat mesh) ns is always valid — wo·ns = wo·ng > 0 and
-/// 2(wo·ng) − wo·ng ≥ m — so it is returned without the test.
+/// 24 steps: the arc parameter to 6·10⁻⁸).
 #[inline]
 fn tilt(ns: Vec3, ng: Vec3, wo: Vec3) -> Vec3 {
-    if ns == ng {
-        return ns;
-    }
     let go = wo.dot(ng);
     let margin = 0.5 * go.min(0.02);
     let valid = |n: Vec3| {

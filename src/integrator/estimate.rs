@@ -135,7 +135,10 @@ pub fn sample_light(
     if !is_delta && !mis.samples_area_lights() {
         return Rgb::BLACK;
     }
-    let Some(ls) = light.sample_li(ctx, u.point) else {
+    // Matched by reference: the sample (~80 bytes) stays where the light
+    // wrote it.
+    let sampled = light.sample_li(ctx, u.point);
+    let Some(ls) = &sampled else {
         return Rgb::BLACK;
     };
     // The BSDF density is only needed for MIS, which delta lights skip.
@@ -153,7 +156,7 @@ pub fn sample_light(
     } else {
         mis.light(p_l, p_b)
     };
-    if w == 0.0 || cx.occluded(&it.shadow_ray(&ls)) {
+    if w == 0.0 || cx.occluded(&it.shadow_ray(ls)) {
         return Rgb::BLACK;
     }
     f * ls.l * (w / p_l)

@@ -124,7 +124,8 @@ impl Integrator for PathTracer {
             let hit = cx.intersect(&ray, kind);
             segments += 1;
             // Emission found by this segment.
-            let Some(it) = hit else {
+            // Matched by reference: the interaction stays where it was built.
+            let Some(it) = &hit else {
                 l += beta
                     * match &prev {
                         None => cx.scene.environment_radiance(ray.d),
@@ -133,27 +134,28 @@ impl Integrator for PathTracer {
                 break;
             };
             if segments == 1 {
-                aovs = cx.first_hit_aovs(&it);
+                aovs = cx.first_hit_aovs(it);
             }
             l += beta
                 * match &prev {
-                    None => cx.scene.le(&it),
-                    Some(p) => emission_found(cx.scene, &it, &p.ctx, ray.d, p.p_b, &mis),
+                    None => cx.scene.le(it),
+                    Some(p) => emission_found(cx.scene, it, &p.ctx, ray.d, p.p_b, &mis),
                 };
             if segments >= max_depth {
                 break;
             }
             let mut scratch = None;
-            let Some(bsdf) = cx.scene.bsdf(&it, &mut scratch) else {
+            let local = cx.scene.bsdf(it, &mut scratch);
+            let Some(bsdf) = &local else {
                 break;
             };
-            let ctx = it.light_context(&bsdf);
+            let ctx = it.light_context(bsdf);
             // Next-event estimation.
             let mut nee = Rgb::BLACK;
             for _ in 0..mis.n_light {
                 let u = LightDraw::next(cx);
                 if bsdf.has_non_specular() {
-                    nee += sample_light(cx, &it, &bsdf, &ctx, &mis, u);
+                    nee += sample_light(cx, it, bsdf, &ctx, &mis, u);
                 }
             }
             if mis.n_light > 0 {
