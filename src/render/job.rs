@@ -133,6 +133,12 @@ impl RenderOutcome {
             self.build_time.as_secs_f64() * 1e3,
             s.rejected
         );
+        if s.discarded_samples > 0 {
+            text += &format!(
+                "\n  a pass cut at the stop was discarded ({} samples traced, not in the image)",
+                s.discarded_samples
+            );
+        }
         text
     }
 }
@@ -228,6 +234,7 @@ pub fn run_job(job: &RenderJob, notify: &mut dyn FnMut(&str)) -> Result<RenderOu
         ),
         ("render_time_s", format!("{:.6}", stats.wall.as_secs_f64())),
         ("rejected_samples", film.rejected().to_string()),
+        ("discarded_samples", stats.discarded_samples.to_string()),
         (
             "resolution",
             format!("{}x{}", settings.resolution.0, settings.resolution.1),

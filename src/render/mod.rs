@@ -7,8 +7,13 @@
 //! adapt so that the render ends close to the limit ([`schedule`]). After
 //! each pass the loop stops if the target spp is reached, if Ctrl-C was
 //! pressed, if the estimated error is below `target_error` ([`target`]),
-//! or if nothing more fits in the time limit — always at a pass boundary,
-//! so every pixel has the same passes.
+//! or if the time limit is reached. Every pixel has the same passes: a
+//! pass after the first still running at the time limit (or when Ctrl-C is
+//! pressed) is cut — its remaining tiles are not started — and discarded
+//! whole, so the render ends within one tile's time of the limit and the
+//! image stays an average of complete, unbiased passes (keeping the finished tiles of a
+//! cut pass would make which pixels got the extra samples depend on how
+//! long their paths took).
 
 mod job;
 mod progress;
@@ -43,7 +48,7 @@ pub const TILE_SIZE: i64 = 16;
 pub enum StopReason {
     /// The target spp was reached.
     SamplesReached,
-    /// The time limit was reached (or not even a 1-spp pass fits before it).
+    /// The time limit was reached.
     TimeLimit,
     /// The estimated relative error fell below `target_error`.
     TargetError,
@@ -67,8 +72,12 @@ pub struct RenderStats {
     pub spp: u64,
     /// The last estimated relative error (when `target_error` is set).
     pub estimated_error: Option<f64>,
-    /// Camera samples taken (sample region, all passes).
+    /// Camera samples taken (sample region, all passes kept).
     pub samples: u64,
+    /// Camera samples of a pass cut at the time limit or by Ctrl-C and
+    /// discarded (traced, not in the image; their rays are not counted in
+    /// `rays`).
+    pub discarded_samples: u64,
     /// Rays by kind.
     pub rays: RayCounters,
     /// Rejected (NaN/∞/negative) samples and splats.
@@ -84,7 +93,8 @@ pub struct RenderStats {
 pub struct LoopOptions {
     /// How to show progress.
     pub progress: ProgressMode,
-    /// Set (e.g. by Ctrl-C) to stop after the current pass.
+    /// Set (e.g. by Ctrl-C) to stop: the running pass is cut and
+    /// discarded, the passes before it are the image.
     pub cancel: Option<Arc<AtomicBool>>,
 }
 
@@ -215,9 +225,23 @@ fn render_in_pool(
         schedule.target_spp().map(|t| t * region.area() as u64),
     );
     let start = Instant::now();
+    let deadline = settings
+        .time_limit
+        .map(|limit| start + Duration::from_secs_f64(limit));
+    let cancelled = || {
+        options
+            .cancel
+            .as_ref()
+            .is_some_and(|c| c.load(Ordering::SeqCst))
+    };
+    // Whether a tile not yet started must not be: the pass is being cut.
+    // The first pass never is, so that the image has at least one pass.
+    let cut =
+        |first: bool| !first && (deadline.is_some_and(|d| Instant::now() >= d) || cancelled());
     let mut rays = RayCounters::default();
     let mut pass_sizes = Vec::new();
     let mut estimated = None;
+    let mut discarded_samples = 0;
     let stop = loop {
         let Some(plan) = schedule.next(start.elapsed().as_secs_f64())? else {
             break if schedule.spp_reached() {
@@ -227,17 +251,34 @@ fn render_in_pool(
             };
         };
         let pass_start = Instant::now();
-        let results: Vec<TileResult> = tiles
+        let first = film.passes() == 0;
+        let results: Vec<Option<TileResult>> = tiles
             .par_iter()
             .map(|&tile| {
+                if cut(first) {
+                    return None;
+                }
                 let r = render_tile(tile, &plan, scene, accel, integrator, &film, want_aovs);
                 progress.add_samples(tile.area() as u64 * u64::from(plan.spp));
-                r
+                Some(r)
             })
             .collect();
         let trace = pass_start.elapsed().as_secs_f64();
+        if results.iter().any(Option::is_none) {
+            discarded_samples = results
+                .iter()
+                .zip(&tiles)
+                .filter(|(r, _)| r.is_some())
+                .map(|(_, t)| t.area() as u64 * u64::from(plan.spp))
+                .sum();
+            break if cancelled() {
+                StopReason::Interrupted
+            } else {
+                StopReason::TimeLimit
+            };
+        }
         let mut buffer = film.new_pass();
-        for r in results {
+        for r in results.into_iter().flatten() {
             rays.add(&r.rays);
             buffer.merge_tile(r.buffer);
         }
@@ -247,11 +288,7 @@ fn render_in_pool(
         if schedule.spp_reached() {
             break StopReason::SamplesReached;
         }
-        if options
-            .cancel
-            .as_ref()
-            .is_some_and(|c| c.load(Ordering::SeqCst))
-        {
+        if cancelled() {
             break StopReason::Interrupted;
         }
         if let Some(target) = settings.target_error {
@@ -262,10 +299,7 @@ fn render_in_pool(
                 }
             }
         }
-        if settings
-            .time_limit
-            .is_some_and(|limit| start.elapsed().as_secs_f64() >= limit)
-        {
+        if deadline.is_some_and(|d| Instant::now() >= d) {
             break StopReason::TimeLimit;
         }
     };
@@ -279,6 +313,7 @@ fn render_in_pool(
         spp,
         estimated_error: estimated,
         samples: spp * region.area() as u64,
+        discarded_samples,
         rays,
         rejected: film.rejected(),
         stop,

@@ -16,9 +16,13 @@
 //!    `stratified` and a power of two for `qmc`);
 //! 3. each next pass takes the steady size, or near the deadline the
 //!    largest power of two predicted to end before L; when not even 1 spp
-//!    fits, the render stops. The render therefore ends after L minus
-//!    about one 1-spp pass, and overruns only by the error of the last
-//!    prediction.
+//!    is predicted to fit but time is left, a 1-spp pass starts anyway:
+//!    the render loop cuts whatever pass is still running at L (it starts
+//!    no more tiles) and discards it. The render therefore ends within
+//!    one tile's time of L — before, it stopped up to one 1-spp pass
+//!    early (−9% of a 0.5 s limit on the Cornell box, `docs/benchmarks.md`)
+//!    — and the 1-spp pass still counts when the prediction was
+//!    pessimistic.
 //!
 //! Only whole passes count, and every pass is unbiased on its own, so
 //! the image stays unbiased; the film weights passes by their size (see
@@ -107,8 +111,10 @@ impl TimeBudget {
     }
 
     /// The size of the next pass when `elapsed` seconds have passed and at
-    /// most `remaining_spp` samples per pixel are still wanted; `None` =
-    /// stop (nothing fits before the limit).
+    /// most `remaining_spp` samples per pixel are still wanted: the
+    /// largest size predicted to fit, or 1 (to be cut at the limit if it
+    /// does not end in time) when none does; `None` = stop (the limit is
+    /// reached).
     pub fn next_pass(&self, elapsed: f64, remaining_spp: Option<u64>) -> Option<u32> {
         let cap = |n: u32| match remaining_spp {
             Some(r) => n.min(r.min(u64::from(u32::MAX)) as u32),
@@ -127,14 +133,17 @@ impl TimeBudget {
         if fits(steady) {
             return Some(steady);
         }
+        if left <= 0.0 {
+            return None;
+        }
         let mut n = 1u32 << (31 - steady.max(1).leading_zeros());
-        while n >= 1 {
+        while n > 1 {
             if n < steady && fits(n) {
                 return Some(n);
             }
             n /= 2;
         }
-        None
+        Some(1)
     }
 }
 
@@ -203,7 +212,7 @@ impl Schedule {
     }
 
     /// The next pass at `elapsed` seconds, or `None` when the spp target
-    /// is reached or (budgeted) nothing fits before the time limit.
+    /// is reached or (budgeted) the time limit.
     pub fn next(&self, elapsed: f64) -> Result<Option<PlannedPass>, Error> {
         let remaining = self.target_spp.map(|t| t.saturating_sub(self.done_spp));
         if remaining == Some(0) {
@@ -247,28 +256,35 @@ mod tests {
     use super::*;
 
     /// Runs a budget against a synthetic clock: a pass of n spp costs
-    /// `a + b·n` seconds. Returns (end time, pass sizes).
-    fn simulate(limit: f64, fixed: Option<u32>, a: f64, b: f64) -> (f64, Vec<u32>) {
+    /// `a + b·n` seconds, and a pass that would end after the limit is cut
+    /// there (as the render loop does) and not recorded. Returns (end
+    /// time, kept pass sizes, whether the last pass was cut).
+    fn simulate(limit: f64, fixed: Option<u32>, a: f64, b: f64) -> (f64, Vec<u32>, bool) {
         let mut budget = TimeBudget::new(limit, fixed);
         let mut t = 0.0;
         let mut sizes = Vec::new();
         while let Some(n) = budget.next_pass(t, None) {
             let trace = b * f64::from(n);
+            if t + a + trace > limit {
+                return (limit, sizes, true);
+            }
             t += a + trace;
             budget.record(n, trace, a);
             sizes.push(n);
             assert!(sizes.len() < 100_000);
         }
-        (t, sizes)
+        (t, sizes, false)
     }
 
     #[test]
-    fn a_budget_ends_within_one_small_pass_of_the_limit() {
+    fn a_budget_ends_at_the_limit_with_passes_shrinking_before_it() {
         for (limit, a, b) in [(10.0, 1e-3, 0.05), (1.0, 1e-4, 0.003), (60.0, 2e-3, 0.4)] {
-            let (end, sizes) = simulate(limit, None, a, b);
+            let (end, sizes, cut) = simulate(limit, None, a, b);
             assert!(end <= limit, "{end} > {limit}: {sizes:?}");
-            let one_pass = (a + b) * (1.0 + PREDICTION_MARGIN);
-            assert!(end >= limit - one_pass, "{end} ≪ {limit}: {sizes:?}");
+            // Either the last pass was cut at the limit, or the passes
+            // filled it to within less than a 1-spp pass.
+            let one_pass = a + b;
+            assert!(cut || end > limit - one_pass, "{end} ≪ {limit}: {sizes:?}");
             assert_eq!(sizes[0], 1);
             assert!(sizes.len() >= 16, "{sizes:?}");
             // Steady passes are a power of 4; the tail shrinks.
@@ -278,8 +294,19 @@ mod tests {
     }
 
     #[test]
+    fn a_pass_that_cannot_fit_still_starts_while_time_is_left() {
+        let mut budget = TimeBudget::new(1.0, None);
+        budget.record(1, 0.2, 0.0);
+        // 0.1 s left, a 1-spp pass predicted at 0.2 s: it starts (to be
+        // cut at the limit); at the limit nothing starts.
+        assert_eq!(budget.next_pass(0.9, None), Some(1));
+        assert_eq!(budget.next_pass(1.0, None), None);
+        assert_eq!(budget.next_pass(1.5, None), None);
+    }
+
+    #[test]
     fn an_explicit_pass_size_is_the_steady_size() {
-        let (end, sizes) = simulate(5.0, Some(8), 0.0, 0.01);
+        let (end, sizes, _) = simulate(5.0, Some(8), 0.0, 0.01);
         assert_eq!(sizes[1], 8);
         assert!(sizes.iter().skip(1).all(|&n| n <= 8));
         assert!((5.0 - 0.0103..=5.0).contains(&end));
