@@ -10,7 +10,11 @@
 //! - `Area` (default): a triangle by area through an alias table, a
 //!   uniform point on it (Heitz's low-distortion map), so the point has
 //!   density 1/A per unit area; converted to solid angle at the receiver,
-//!   pdf = r²/(|cos θ_l| A) (PBRT 4e eq. 4.9).
+//!   pdf = r²/(|cos θ_l| A) (PBRT 4e eq. 4.9). `sample_li` computes it
+//!   from the sample's own r² and cos θ_l in f32 with a precomputed 1/A
+//!   (the common case: one multiply and one divide), and redoes it in f64
+//!   only when the f32 result is not a normal float (emitters of extreme
+//!   size or distance: [`solid_angle_pdf`]).
 //! - `SphericalTriangle`: a triangle by area, then a uniform direction in
 //!   the solid angle Ω it subtends (Arvo 1995, `spherical_triangle`), so
 //!   pdf = P(triangle)/Ω. Triangles too small, too thin or seen edge-on
@@ -88,10 +92,24 @@ pub struct AreaLight {
     /// Triangle choice ∝ area.
     by_area: AliasTable,
     area: f64,
+    /// 1/A rounded to f32 (0 when it is not a normal f32: the f64 path
+    /// of [`solid_angle_pdf`] then takes over).
+    inv_area: f32,
     radiance: Rgb,
     two_sided: bool,
     sampling: AreaSampling,
     geom_id: u32,
+}
+
+/// A receiver's view of a point on the emitter: unit direction `wi`
+/// toward it, distance and its square, and cos θ_l = −n·wi (positive on
+/// the front side).
+#[derive(Clone, Copy, Debug)]
+struct Toward {
+    wi: Vec3,
+    distance: f32,
+    dist2: f32,
+    cos_l: f32,
 }
 
 /// Two triangles covering Mitsuba's `rectangle`: the square [−1, 1]² of
@@ -105,6 +123,47 @@ pub fn rectangle_mesh(to_world: &Affine3A) -> TriangleMesh {
             .collect(),
         triangles: vec![[0, 1, 2], [0, 2, 3]],
     }
+}
+
+/// The solid-angle density r²/(|cos θ_l|·A) of a point drawn uniformly
+/// by area (PBRT 4e eq. 4.9), from r² = `dist2`, |cos θ_l| = `abs_cos` and
+/// 1/A = `inv_area` in f32; 0 where undefined.
+///
+/// The f32 result is accurate to a few ulps whenever it and r² are normal
+/// floats. When they are not — r² or 1/A under- or overflowing f32
+/// (emitters of extreme size or distance, `inv_area` = 0 for areas whose
+/// reciprocal is not a normal f32), a grazing cos θ_l — `f64_pdf`
+/// recomputes it in f64 from the points, which keeps every density that is
+/// representable in f32 (`tests/light_extremes.rs`,
+/// `tests/render_scale.rs`).
+#[inline]
+fn solid_angle_pdf(dist2: f32, abs_cos: f32, inv_area: f32, f64_pdf: impl FnOnce() -> f32) -> f32 {
+    let pdf = dist2 * inv_area / abs_cos;
+    if pdf.is_normal() && dist2.is_normal() {
+        pdf
+    } else {
+        f64_pdf()
+    }
+}
+
+/// r²/(|cos θ_l|·a) in f64 from the receiver `o` and the point `p` (r²
+/// of the f32 points, exactly); 0 for cos θ_l = 0. Callers check that the
+/// result is a finite f32.
+#[inline]
+fn area_pdf_f64(o: Vec3, p: Vec3, abs_cos: f32, a: f64) -> f64 {
+    let cos_l = f64::from(abs_cos);
+    if !positive(cos_l) {
+        return 0.0;
+    }
+    (p.as_dvec3() - o.as_dvec3()).length_squared() / (cos_l * a)
+}
+
+/// [`area_pdf_f64`] as a finite f32 (0 otherwise): the fallback of
+/// [`solid_angle_pdf`].
+#[cold]
+fn area_pdf_f64_as_f32(o: Vec3, p: Vec3, abs_cos: f32, a: f64) -> f32 {
+    let pdf = area_pdf_f64(o, p, abs_cos, a) as f32;
+    if pdf.is_finite() { pdf } else { 0.0 }
 }
 
 impl AreaLight {
@@ -144,10 +203,12 @@ impl AreaLight {
             return Err(mesh_error("no triangle of positive, finite area".into()));
         }
         let weights: Vec<f32> = triangles.iter().map(|t| t.area as f32).collect();
+        let inv_area = (1.0 / area) as f32;
         Ok(Self {
             by_area: AliasTable::new(&weights)?,
             triangles,
             area,
+            inv_area: if inv_area.is_normal() { inv_area } else { 0.0 },
             radiance: params.radiance,
             two_sided: params.two_sided,
             sampling: params.sampling,
@@ -231,23 +292,22 @@ impl AreaLight {
         if pmf == 0.0 {
             return 0.0;
         }
-        let dist2 = (p.as_dvec3() - ctx.p.as_dvec3()).length_squared();
-        let cos_l = f64::from(tri.n.dot(wi)).abs();
-        let area_pdf = |a: f64| {
-            if cos_l > 0.0 {
-                dist2 / (cos_l * a)
-            } else {
-                0.0
+        let cos_l = tri.n.dot(wi).abs();
+        match self.sampling {
+            AreaSampling::Area => {
+                let dist2 = (p - ctx.p).length_squared();
+                solid_angle_pdf(dist2, cos_l, self.inv_area, || {
+                    area_pdf_f64_as_f32(ctx.p, p, cos_l, self.area)
+                })
             }
-        };
-        let pdf = match self.sampling {
-            AreaSampling::Area => area_pdf(self.area),
-            AreaSampling::SphericalTriangle => match SphericalTriangle::new(ctx.p, tri.v) {
-                Some(st) => pmf / st.solid_angle,
-                None => pmf * area_pdf(tri.area),
-            },
-        } as f32;
-        if pdf.is_finite() { pdf } else { 0.0 }
+            AreaSampling::SphericalTriangle => {
+                let pdf = match SphericalTriangle::new(ctx.p, tri.v) {
+                    Some(st) => pmf / st.solid_angle,
+                    None => pmf * area_pdf_f64(ctx.p, p, cos_l, tri.area),
+                } as f32;
+                if pdf.is_finite() { pdf } else { 0.0 }
+            }
+        }
     }
 
     pub(super) fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightLiSample> {
@@ -255,17 +315,51 @@ impl AreaLight {
             return None;
         }
         let pick = self.by_area.sample(u.x)?;
-        let k = pick.index;
         let u = Vec2::new(pick.u_remapped, u.y);
-        let tri = &self.triangles[k];
-        let spherical = match self.sampling {
-            AreaSampling::Area => None,
-            AreaSampling::SphericalTriangle => SphericalTriangle::new(ctx.p, tri.v),
-        };
-        let (p, p_error) = match spherical {
+        match self.sampling {
+            AreaSampling::Area => self.sample_li_area(ctx, pick.index, u),
+            AreaSampling::SphericalTriangle => self.sample_li_spherical(ctx, pick.index, u),
+        }
+    }
+
+    /// S_p by area on triangle `k` (the default strategy, kept small: f32
+    /// throughout, the density from the sample's own r² and cos θ_l —
+    /// what `pdf_at` would recompute from p and wi).
+    #[inline]
+    fn sample_li_area(&self, ctx: &LightSampleContext, k: usize, u: Vec2) -> Option<LightLiSample> {
+        let (p, p_error) = self.point_on(k, u);
+        let toward = self.toward(ctx, k, p)?;
+        let abs_cos = toward.cos_l.abs();
+        let pdf = solid_angle_pdf(toward.dist2, abs_cos, self.inv_area, || {
+            area_pdf_f64_as_f32(ctx.p, p, abs_cos, self.area)
+        });
+        self.li_sample(k, p, p_error, toward, pdf)
+    }
+
+    /// S_p uniform in the solid angle of triangle `k` (Arvo 1995), or by
+    /// area where Arvo's map is ill-conditioned; f64 throughout. Out of
+    /// line, so that the area strategy's code stays small.
+    #[inline(never)]
+    fn sample_li_spherical(
+        &self,
+        ctx: &LightSampleContext,
+        k: usize,
+        u: Vec2,
+    ) -> Option<LightLiSample> {
+        let (p, p_error) = match SphericalTriangle::new(ctx.p, self.triangles[k].v) {
             Some(st) => self.point_along(k, ctx.p, st.sample(u)?)?,
             None => self.point_on(k, u),
         };
+        let toward = self.toward(ctx, k, p)?;
+        let pdf = self.pdf_at(ctx, k, p, toward.wi);
+        self.li_sample(k, p, p_error, toward, pdf)
+    }
+
+    /// The direction from `ctx` to the point `p` of triangle `k`; None if
+    /// `p` is at the receiver, out of f32 range, or the receiver sees the
+    /// back of a one-sided emitter (or its edge).
+    #[inline]
+    fn toward(&self, ctx: &LightSampleContext, k: usize, p: Vec3) -> Option<Toward> {
         let to_light = p - ctx.p;
         let dist2 = to_light.length_squared();
         if !(dist2 > 0.0 && dist2.is_finite()) {
@@ -273,23 +367,43 @@ impl AreaLight {
         }
         let distance = dist2.sqrt();
         let wi = to_light / distance;
-        let cos_l = -tri.n.dot(wi);
+        let cos_l = -self.triangles[k].n.dot(wi);
         if cos_l == 0.0 || !(self.two_sided || cos_l > 0.0) {
             return None;
         }
-        let pdf = self.pdf_at(ctx, k, p, wi);
+        Some(Toward {
+            wi,
+            distance,
+            dist2,
+            cos_l,
+        })
+    }
+
+    /// The S_p record of the point `p` (error bound `p_error`) of triangle
+    /// `k` reached along `toward` with density `pdf`; None for a density
+    /// that is not positive.
+    #[inline]
+    fn li_sample(
+        &self,
+        k: usize,
+        p: Vec3,
+        p_error: Vec3,
+        toward: Toward,
+        pdf: f32,
+    ) -> Option<LightLiSample> {
         if !positive(pdf) {
             return None;
         }
+        let n = self.triangles[k].n;
         Some(LightLiSample {
-            wi,
+            wi: toward.wi,
             l: self.radiance,
             pdf,
             is_delta: false,
-            distance,
+            distance: toward.distance,
             target: Some(LightPoint {
                 p,
-                n: if cos_l > 0.0 { tri.n } else { -tri.n },
+                n: if toward.cos_l > 0.0 { n } else { -n },
                 p_error,
             }),
         })

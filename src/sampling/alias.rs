@@ -20,6 +20,8 @@ use super::{ONE_MINUS_EPSILON, SamplingError, check_table};
 #[derive(Clone, Debug, PartialEq)]
 pub struct AliasTable {
     bins: Vec<AliasBin>,
+    /// `bins.len()` as f64.
+    len_f64: f64,
     /// False when every weight is zero: nothing can be sampled.
     has_mass: bool,
 }
@@ -62,6 +64,7 @@ impl AliasTable {
         if sum <= 0.0 {
             return Ok(Self {
                 bins,
+                len_f64: n as f64,
                 has_mass: false,
             });
         }
@@ -93,6 +96,7 @@ impl AliasTable {
         }
         Ok(Self {
             bins,
+            len_f64: n as f64,
             has_mass: true,
         })
     }
@@ -125,9 +129,12 @@ impl AliasTable {
             return None;
         }
         let n = self.bins.len();
-        let scaled = f64::from(u) * n as f64;
-        let offset = (scaled as usize).min(n - 1);
-        let up = (scaled - offset as f64).clamp(0.0, 1.0);
+        // n ≤ 2³², so the bin fits a u32 (and its conversions to and from
+        // f64 are single instructions, unlike usize's).
+        let scaled = f64::from(u) * self.len_f64;
+        let offset = (scaled as u32).min((n - 1) as u32);
+        let up = (scaled - f64::from(offset)).clamp(0.0, 1.0);
+        let offset = offset as usize;
         let bin = self.bins[offset];
         let q = f64::from(bin.q);
         let (index, u_remapped) = if up < q {
