@@ -37,19 +37,44 @@ pub fn invert_uniform_disk_polar(p: Vec2) -> Vec2 {
 /// Jacobian: within a wedge, (o_x, o_y) ↦ (r, φ) has |det| = π / (4|r|), and
 /// (r, φ) ↦ (x, y) has |r|, so |det J| from o is π/4 and from u is π: the
 /// density is 1/π, as for the polar map, with far less shape distortion.
+///
+/// The angle is φ = (π/4)·t with t = o_y/o_x (or o_x/o_y) in [−1, 1], so
+/// sin φ and cos φ come from polynomials (`sin_cos_quarter_turn`)
+/// rather than libm's `sincosf` and its range reduction; the second wedge,
+/// θ = π/2 − φ, swaps them.
 #[inline]
 pub fn sample_uniform_disk_concentric(u: Vec2) -> Vec2 {
     let o = 2.0 * u - Vec2::ONE;
     if o == Vec2::ZERO {
         return Vec2::ZERO;
     }
-    let (r, theta) = if o.x.abs() > o.y.abs() {
-        (o.x, FRAC_PI_4 * (o.y / o.x))
+    if o.x.abs() > o.y.abs() {
+        let (sin_phi, cos_phi) = sin_cos_quarter_turn(FRAC_PI_4 * (o.y / o.x));
+        Vec2::new(o.x * cos_phi, o.x * sin_phi)
     } else {
-        (o.y, 2.0 * FRAC_PI_4 - FRAC_PI_4 * (o.x / o.y))
-    };
-    let (sin_theta, cos_theta) = theta.sin_cos();
-    Vec2::new(r * cos_theta, r * sin_theta)
+        let (sin_phi, cos_phi) = sin_cos_quarter_turn(FRAC_PI_4 * (o.x / o.y));
+        Vec2::new(o.y * sin_phi, o.y * cos_phi)
+    }
+}
+
+/// (sin φ, cos φ) for |φ| ≤ π/4, by their Taylor polynomials of degree 9
+/// and 10 in Horner form. The truncation error is below
+/// (π/4)¹¹/11! ≈ 1.8·10⁻⁹ — a thirtieth of an f32 ulp of cos φ ≥ 0.7 and
+/// below the rounding of sin φ's last term — so the results are within
+/// about an ulp of the correctly rounded values (tested against f64),
+/// with no branch and no range reduction.
+#[inline]
+pub(crate) fn sin_cos_quarter_turn(phi: f32) -> (f32, f32) {
+    let x2 = phi * phi;
+    let sin = phi
+        * (1.0
+            + x2 * (-1.0 / 6.0
+                + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362_880.0)))));
+    let cos = 1.0
+        + x2 * (-0.5
+            + x2 * (1.0 / 24.0
+                + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40_320.0 + x2 * (-1.0 / 3_628_800.0)))));
+    (sin, cos)
 }
 
 /// The inverse of [`sample_uniform_disk_concentric`].
@@ -87,6 +112,29 @@ pub fn uniform_disk_pdf(p: Vec2) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn quarter_turn_sin_cos_is_within_two_ulps() {
+        let steps = 200_000;
+        for i in 0..=steps {
+            let phi = FRAC_PI_4 * (2.0 * i as f32 / steps as f32 - 1.0);
+            let (s, c) = sin_cos_quarter_turn(phi);
+            let (es, ec) = f64::from(phi).sin_cos();
+            // One f32 ulp at |x|.
+            let ulp = |x: f64| {
+                let f = x.abs() as f32;
+                f64::from(f32::from_bits(f.to_bits() + 1) - f)
+            };
+            assert!(
+                (f64::from(s) - es).abs() <= 2.0 * ulp(es),
+                "sin {phi}: {s} vs {es}"
+            );
+            assert!(
+                (f64::from(c) - ec).abs() <= 2.0 * ulp(ec),
+                "cos {phi}: {c} vs {ec}"
+            );
+        }
+    }
     use crate::sampling::test_support::{
         CHI2_TEST_COUNT, circular_distance, extreme_u2, uniform_points,
     };
