@@ -245,16 +245,54 @@ impl Sampler {
     }
 
     /// The value of the next dimension, in `[0, 1)`.
+    ///
+    /// The independent sampler's draw (one PCG step) is inlined into the
+    /// caller; the point-set samplers' longer hash chains sit behind one
+    /// call ([`Sampler::next_1d_point_set`]), so the dispatch stays small
+    /// enough to inline at every draw of an integrator.
     #[inline]
     pub fn next_1d(&mut self) -> f32 {
-        dispatch!(self, s => s.next_1d())
+        match self {
+            Sampler::Independent(s) => s.next_1d(),
+            _ => self.next_1d_point_set(),
+        }
     }
 
     /// The values of the next two dimensions, in `[0, 1)²`, stratified as a
-    /// pair.
+    /// pair (dispatched as [`Sampler::next_1d`]).
     #[inline]
     pub fn next_2d(&mut self) -> Vec2 {
-        dispatch!(self, s => s.next_2d())
+        match self {
+            Sampler::Independent(s) => s.next_2d(),
+            _ => self.next_2d_point_set(),
+        }
+    }
+
+    /// `next_1d` of the samplers other than the independent one: a jump
+    /// to that sampler's own out-of-line draw, so each draw's code is
+    /// register-allocated alone (the QMC draw needs no stack frame).
+    #[inline]
+    fn next_1d_point_set(&mut self) -> f32 {
+        match self {
+            Sampler::Independent(s) => s.next_1d(),
+            Sampler::Stratified(s) => point_set_next_1d(s),
+            Sampler::LatinHypercube(s) => point_set_next_1d(s),
+            Sampler::Sobol(s) => point_set_next_1d(s),
+            Sampler::Halton(s) => point_set_next_1d(s),
+        }
+    }
+
+    /// `next_2d` of the samplers other than the independent one (as
+    /// [`Sampler::next_1d_point_set`]).
+    #[inline]
+    fn next_2d_point_set(&mut self) -> Vec2 {
+        match self {
+            Sampler::Independent(s) => s.next_2d(),
+            Sampler::Stratified(s) => point_set_next_2d(s),
+            Sampler::LatinHypercube(s) => point_set_next_2d(s),
+            Sampler::Sobol(s) => point_set_next_2d(s),
+            Sampler::Halton(s) => point_set_next_2d(s),
+        }
     }
 
     /// The dimension the next `next_1d`/`next_2d` will draw.
@@ -285,6 +323,18 @@ impl Sampler {
         }
         p
     }
+}
+
+/// [`PointSetSampler::next_1d`] of one sampler, out of line.
+#[inline(never)]
+fn point_set_next_1d<S: PointSetSampler>(s: &mut S) -> f32 {
+    s.next_1d()
+}
+
+/// [`PointSetSampler::next_2d`] of one sampler, out of line.
+#[inline(never)]
+fn point_set_next_2d<S: PointSetSampler>(s: &mut S) -> Vec2 {
+    s.next_2d()
 }
 
 /// Where a sampler is: pixel, sample, pass and dimension, plus the keys and
@@ -326,12 +376,20 @@ impl PassCursor {
     /// Moves to a sample; the caller fills `pixel_2d`.
     #[inline]
     pub fn start(&mut self, pixel: UVec2, sample_index: u64) {
+        self.start_position(pixel, sample_index);
         let n = u64::from(self.samples_per_pass);
         let pass = sample_index / n;
-        self.pixel = pixel;
-        self.sample_index = sample_index;
         self.index_in_pass = (sample_index % n) as u32;
         self.pass_key = hash::hash2(hash::pixel_key(self.seed, pixel.x, pixel.y), pass);
+    }
+
+    /// Moves to a sample without deriving its pass (`pass_key` and
+    /// `index_in_pass` are left as they were): all the independent sampler
+    /// needs.
+    #[inline]
+    pub fn start_position(&mut self, pixel: UVec2, sample_index: u64) {
+        self.pixel = pixel;
+        self.sample_index = sample_index;
         self.dimension = FIRST_FREE_DIMENSION;
     }
 }
