@@ -21,12 +21,13 @@
 //!   through it are unbiased whatever the quality of the cycle-walked hash.
 //! - [`owen_scramble`] is a nested uniform scramble of the 32 bits of a
 //!   base-2 fraction (Owen 1995) computed by a hash, in the manner of Laine &
-//!   Karras ("Stratified sampling for stochastic transparency", 2011) and
-//!   Burley ("Practical Hash-based Owen Scrambling", JCGT 9(4), 2020): in
-//!   bit-reversed order, every step maps output bit `i` to input bit `i`
+//!   Karras ("Stratified sampling for stochastic transparency", 2011) with
+//!   Burley's hash ("Practical Hash-based Owen Scrambling", JCGT 9(4), 2020):
+//!   in bit-reversed order, every step maps output bit `i` to input bit `i`
 //!   XOR a function of the lower bits only, so the map is a nested
 //!   (tree-structured) bijection and preserves every net property of the
-//!   input points exactly.
+//!   input points exactly. Eight integer operations and one bit reversal
+//!   per value.
 
 /// The golden-ratio increment of SplitMix64, used to decorrelate words.
 const GOLDEN: u64 = 0x9e37_79b9_7f4a_7c15;
@@ -158,32 +159,38 @@ fn permute_bits(mut x: u32, key: u64, mask: u32, bits: u32) -> u32 {
 /// a random binary tree of flips, Owen's scramble in base 2. Points that share
 /// their first `k` bits still share them afterwards, so (t, m, s)-nets stay
 /// nets; each scrambled point is uniform on `[0, 1)` for a random seed.
+/// `seed` may be any integer (it is hashed here); see
+/// [`owen_scramble_reversed`] for the scramble itself.
 #[inline]
 pub fn owen_scramble(v: u32, seed: u64) -> u32 {
-    let k0 = mix64(seed);
-    let k1 = mix64(k0);
-    let (s0, s1, s2, s3) = (k0 as u32, (k0 >> 32) as u32, k1 as u32, (k1 >> 32) as u32);
-    // In bit-reversed order the tree's root is bit 0, and every step below
-    // changes bit i by a function of bits < i only (addition carries,
-    // products with even constants) or keeps it invertible (odd products).
-    let mut x = v.reverse_bits();
-    x = x.wrapping_add(s0);
-    x ^= x.wrapping_mul(0x6d2b_79f4);
-    x = x.wrapping_mul(s1 | 1);
-    x ^= x.wrapping_mul(0x3c6e_f372);
-    x = x.wrapping_add(s2);
-    x ^= x.wrapping_mul(0xd1b5_4a32);
-    x = x.wrapping_mul(s3 | 1);
-    x ^= x.wrapping_mul(0x1b87_3594);
-    x = x.wrapping_add(s1);
-    x ^= x.wrapping_mul(0x7feb_352c);
-    x = x.wrapping_mul(0x9e37_79b9);
-    x ^= x.wrapping_mul(0x846c_a68a);
-    // A final random digital shift makes every output bit flip with
-    // probability exactly 1/2, so each scrambled point is exactly uniform
-    // whatever the hash's quality (the hash only has to decorrelate nodes).
-    x ^= s3;
-    x.reverse_bits()
+    owen_scramble_reversed(v.reverse_bits(), mix64(seed))
+}
+
+/// [`owen_scramble`] of the fraction whose bit-reversal is `reversed`,
+/// with an already well-mixed 64-bit `key` (a [`mix64`] output): the form
+/// the Sobol' sampler calls, which generates its points bit-reversed and
+/// so needs one bit reversal per value instead of two.
+///
+/// In bit-reversed order the tree's root is bit 0, and a nested scramble is
+/// a map where output bit `i` is input bit `i` XOR a function of bits `< i`
+/// (Laine & Karras 2011): additions (carries move up), multiplications by
+/// an even constant XORed in, and multiplications by an odd number all have
+/// that form. The chain is Burley's improved Laine–Karras hash ("Practical
+/// Hash-based Owen Scrambling", JCGT 9(4), 2020, §3), keyed by the low
+/// half of `key`; a final random digital shift by the high half makes every
+/// output bit flip with probability exactly 1/2, so each scrambled point is
+/// exactly uniform whatever the hash's quality (the hash only has to
+/// decorrelate the nodes of the tree: `owen_scramble_flips_sibling_subtrees_independently`).
+#[inline]
+pub fn owen_scramble_reversed(reversed: u32, key: u64) -> u32 {
+    let (seed, shift) = (key as u32, (key >> 32) as u32);
+    let mut x = reversed;
+    x ^= x.wrapping_mul(0x3d20_adea);
+    x = x.wrapping_add(seed);
+    x = x.wrapping_mul((seed >> 16) | 1);
+    x ^= x.wrapping_mul(0x0552_6c56);
+    x ^= x.wrapping_mul(0x53a2_2864);
+    (x ^ shift).reverse_bits()
 }
 
 #[cfg(test)]

@@ -6,12 +6,20 @@
 //! `new-joe-kuo-6.21201`), generated here from the primitive polynomials and
 //! initial values `m_k` (their first 31 rows, the published data) by the
 //! recurrence of Bratley & Fox (ACM TOMS Algorithm 659, 1988). Each
-//! coordinate is Owen-scrambled ([`owen_scramble`]) with its own key per
+//! coordinate is Owen-scrambled ([`owen_scramble_reversed`]) with its own key per
 //! (seed, pixel, pass, dimension), so passes and pixels are independent
 //! replicates of a randomized net and every sample is uniform on its domain.
 //! For smooth integrands the variance of a pass mean falls as fast as
 //! `N^-3` in 2D (Owen 1997, for a (0, m, 2)-net; RMSE `N^-1.5`) when N is a
 //! power of two; other N work, with less benefit.
+//!
+//! Cost per value (the hot path of a QMC render): the direction numbers are
+//! stored bit-reversed, so a point comes out in the bit order the scramble
+//! works in and one bit reversal remains; the scramble key is one `mix64`
+//! of the pass key and a tabulated word per dimension; the first 32
+//! dimensions of the global layout are drawn inline without a call, and
+//! the shuffled index of a padding block is computed once per block and
+//! sample (the 32 dimensions of a block share it).
 //!
 //! Two layouts of the sampler's dimensions onto Sobol' dimensions
 //! ([`SobolLayout`]); `qmc` uses [`SobolLayout::Global`], chosen by
@@ -22,8 +30,8 @@
 //!   32 Sobol' dimensions under a random index shuffle per block of 32
 //!   (padding). All dimensions of a block are jointly low-discrepancy, so
 //!   integrands that couple dimensions (film position × lens × light × BSDF)
-//!   converge faster than `N^-1/2` as a whole. Measured: 9–14× lower RMSE than
-//!   padded pairs at N = 1024 on smooth 4D and 6D integrands, 2.2× on a 4D
+//!   converge faster than `N^-1/2` as a whole. Measured: 7–13× lower RMSE than
+//!   padded pairs at N = 1024 on smooth 4D and 6D integrands, 1.7× on a 4D
 //!   discontinuous one.
 //! - **Padded pairs** (Burley 2020, "Practical Hash-based Owen Scrambling",
 //!   §4; the idea of pbrt-v4's `PaddedSobolSampler`): every draw — a
@@ -32,14 +40,14 @@
 //!   2D point set base 2 offers, and draws are decorrelated by a random index
 //!   permutation per draw ([`permutation_element`]). Each 2D draw alone is
 //!   better than under the global layout (1.8× lower RMSE at dimensions 2–3,
-//!   3.8× at dimensions 20–21, smooth 2D integrand, N = 1024) but draws are
+//!   3.1× at dimensions 20–21, smooth 2D integrand, N = 1024) but draws are
 //!   paired at random, like Latin hypercube sampling, so coupled integrands
 //!   converge as `N^-1/2`.
 
 use glam::Vec2;
 
 use super::hash::{
-    hash2, hash2_prehashed, owen_scramble, permutation_element, unit_f32, word_hash,
+    hash2, hash2_prehashed, owen_scramble_reversed, permutation_element, unit_f32, word_hash,
 };
 use super::{PassCursor, PointSetSampler};
 
@@ -134,6 +142,37 @@ const DIRECTIONS: [[u32; 32]; SOBOL_DIMENSIONS] = {
     table
 };
 
+/// [`DIRECTIONS`] with every direction number bit-reversed: XORing them
+/// gives the bit-reversed coordinate, which is what the Owen scramble
+/// works on ([`owen_scramble_reversed`]).
+const DIRECTIONS_REVERSED: [[u32; 32]; SOBOL_DIMENSIONS] = {
+    let mut table = [[0u32; 32]; SOBOL_DIMENSIONS];
+    let mut d = 0;
+    while d < SOBOL_DIMENSIONS {
+        let mut k = 0;
+        while k < 32 {
+            table[d][k] = DIRECTIONS[d][k].reverse_bits();
+            k += 1;
+        }
+        d += 1;
+    }
+    table
+};
+
+/// `sobol_u32(index, dimension).reverse_bits()`, from the reversed
+/// direction numbers (one XOR per set bit of `index`).
+#[inline]
+fn sobol_reversed(index: u32, dimension: usize) -> u32 {
+    let v = &DIRECTIONS_REVERSED[dimension % SOBOL_DIMENSIONS];
+    let mut x = 0;
+    let mut i = index;
+    while i != 0 {
+        x ^= v[(i.trailing_zeros() % 32) as usize];
+        i &= i - 1;
+    }
+    x
+}
+
 /// Coordinate `dimension` (below [`SOBOL_DIMENSIONS`]) of Sobol' point
 /// `index`, unscrambled, as a 32-bit fraction (natural, not Gray-code,
 /// order: the first `2^m` points are the same set either way).
@@ -172,21 +211,29 @@ const TAG_SCRAMBLE: u64 = 0x736f_626f_6c5f_7363;
 /// `word_hash(TAG_SHUFFLE)`, computed once.
 const TAG_SHUFFLE_HASH: u64 = word_hash(TAG_SHUFFLE);
 
-/// `word_hash(TAG_SCRAMBLE)`, computed once.
-const TAG_SCRAMBLE_HASH: u64 = word_hash(TAG_SCRAMBLE);
-
-/// Sampler dimensions whose word hash is tabulated (a path of depth 8
+/// Sampler dimensions whose words are tabulated (a path of depth 8
 /// with one light sample uses 4 + 7·8 = 60).
 const TABULATED_DIMENSIONS: usize = 128;
 
 /// `word_hash(d)` for the first [`TABULATED_DIMENSIONS`] dimensions, built
-/// at compile time: the scramble key of a dimension then costs two
-/// `mix64` instead of four, with the same value.
+/// at compile time: a dimension's shuffle key (padded pairs) then costs
+/// one `mix64` instead of two, with the same value.
 const DIMENSION_HASH: [u64; TABULATED_DIMENSIONS] = {
     let mut table = [0u64; TABULATED_DIMENSIONS];
     let mut d = 0;
     while d < TABULATED_DIMENSIONS {
         table[d] = word_hash(d as u64);
+        d += 1;
+    }
+    table
+};
+
+/// [`scramble_word`] for the first [`TABULATED_DIMENSIONS`] dimensions.
+const SCRAMBLE_WORD: [u64; TABULATED_DIMENSIONS] = {
+    let mut table = [0u64; TABULATED_DIMENSIONS];
+    let mut d = 0;
+    while d < TABULATED_DIMENSIONS {
+        table[d] = word_hash(d as u64 ^ TAG_SCRAMBLE);
         d += 1;
     }
     table
@@ -201,11 +248,39 @@ fn dimension_hash(d: u32) -> u64 {
     }
 }
 
+/// The hashed word of dimension `d`'s scramble key,
+/// `word_hash(d ^ TAG_SCRAMBLE)` (from the table when `d` is in it): the
+/// key is then `hash2_prehashed(pass_key, scramble_word(d))` =
+/// `hash2(pass_key, d ^ TAG_SCRAMBLE)`, one `mix64` per value. The tag
+/// keeps these words apart from the dimensions' shuffle words and the
+/// padding blocks' `!block`.
+#[inline]
+fn scramble_word(d: u32) -> u64 {
+    match SCRAMBLE_WORD.get(d as usize) {
+        Some(&h) => h,
+        None => scramble_word_untabulated(d),
+    }
+}
+
+/// [`scramble_word`] beyond the table (paths deeper than ~18 bounces).
+#[cold]
+#[inline(never)]
+fn scramble_word_untabulated(d: u32) -> u64 {
+    word_hash(u64::from(d) ^ TAG_SCRAMBLE)
+}
+
 /// Owen-scrambled Sobol' points.
 #[derive(Clone, Debug)]
 pub struct SobolSampler {
     cursor: PassCursor,
     layout: SobolLayout,
+    /// The global layout's padding block (≥ 1) whose shuffled point index
+    /// `padding_index` holds for the current sample; 0 = none yet. The 32
+    /// dimensions of a block share that index, so it is computed once per
+    /// block and sample instead of once per value.
+    padding_block: u32,
+    /// The shuffled index of `padding_block`.
+    padding_index: u32,
 }
 
 impl SobolSampler {
@@ -215,6 +290,8 @@ impl SobolSampler {
         SobolSampler {
             cursor: PassCursor::new(samples_per_pass, seed),
             layout,
+            padding_block: 0,
+            padding_index: 0,
         }
     }
 
@@ -238,25 +315,70 @@ impl SobolSampler {
     /// of sampler dimension `d`.
     #[inline]
     fn scrambled(&self, index: u32, sobol_dim: usize, d: u32) -> f32 {
-        // = hash2(hash2(pass_key, d), TAG_SCRAMBLE), with the words' halves
-        // of the hashes precomputed.
-        let key = hash2_prehashed(
-            hash2_prehashed(self.cursor.pass_key, dimension_hash(d)),
-            TAG_SCRAMBLE_HASH,
-        );
-        unit_f32(owen_scramble(sobol_u32(index, sobol_dim), key))
+        let key = hash2_prehashed(self.cursor.pass_key, scramble_word(d));
+        unit_f32(owen_scramble_reversed(
+            sobol_reversed(index, sobol_dim),
+            key,
+        ))
     }
 
-    /// Dimension `d` under the global layout.
+    /// The point index of padding block `block` (≥ 1) of the global layout:
+    /// the sample's index under that block's random shuffle. Out of line
+    /// (once per block and sample), so that the per-value path needs few
+    /// registers.
+    #[cold]
+    #[inline(never)]
+    fn padding_shuffle(&self, block: u32) -> u32 {
+        self.shuffled_index(hash2(self.cursor.pass_key, !u64::from(block)))
+    }
+
+    /// The point index of dimension `d` under the global layout.
     #[inline]
-    fn global_1d(&self, d: u32) -> f32 {
-        let block = u64::from(d) / SOBOL_DIMENSIONS as u64;
-        let index = if block == 0 {
-            self.cursor.index_in_pass
-        } else {
-            self.shuffled_index(hash2(self.cursor.pass_key, !block))
-        };
+    fn global_index(&self, d: u32) -> u32 {
+        match d / SOBOL_DIMENSIONS as u32 {
+            0 => self.cursor.index_in_pass,
+            block => self.padding_shuffle(block),
+        }
+    }
+
+    /// [`SobolSampler::global_index`], remembering the last padding block's
+    /// index for the other dimensions of the block.
+    #[inline]
+    fn global_index_cached(&mut self, d: u32) -> u32 {
+        match d / SOBOL_DIMENSIONS as u32 {
+            0 => self.cursor.index_in_pass,
+            block if block == self.padding_block => self.padding_index,
+            block => {
+                self.padding_index = self.padding_shuffle(block);
+                self.padding_block = block;
+                self.padding_index
+            }
+        }
+    }
+
+    /// Dimension `d` under the global layout, given its point index.
+    #[inline]
+    fn global_1d(&self, index: u32, d: u32) -> f32 {
         self.scrambled(index, d as usize % SOBOL_DIMENSIONS, d)
+    }
+
+    /// Dimension `d` under the padded-pairs layout (out of line: the
+    /// `qmc` sampler uses the global layout).
+    #[inline(never)]
+    fn padded_1d(&self, d: u32) -> f32 {
+        let index = self.shuffled_index(hash2_prehashed(self.cursor.pass_key, dimension_hash(d)));
+        self.scrambled(index, 0, d)
+    }
+
+    /// Dimensions `d`, `d + 1` under the padded-pairs layout (out of line,
+    /// as [`SobolSampler::padded_1d`]).
+    #[inline(never)]
+    fn padded_2d(&self, d: u32) -> Vec2 {
+        let index = self.shuffled_index(hash2_prehashed(self.cursor.pass_key, dimension_hash(d)));
+        Vec2::new(
+            self.scrambled(index, 0, d),
+            self.scrambled(index, 1, d.wrapping_add(1)),
+        )
     }
 }
 
@@ -266,27 +388,87 @@ impl PointSetSampler for SobolSampler {
     #[inline]
     fn value_1d(&self, d: u32) -> f32 {
         match self.layout {
-            SobolLayout::PaddedPairs => {
-                let index =
-                    self.shuffled_index(hash2_prehashed(self.cursor.pass_key, dimension_hash(d)));
-                self.scrambled(index, 0, d)
-            }
-            SobolLayout::Global => self.global_1d(d),
+            SobolLayout::PaddedPairs => self.padded_1d(d),
+            SobolLayout::Global => self.global_1d(self.global_index(d), d),
         }
     }
 
     #[inline]
     fn value_2d(&self, d: u32) -> Vec2 {
         match self.layout {
-            SobolLayout::PaddedPairs => {
-                let index =
-                    self.shuffled_index(hash2_prehashed(self.cursor.pass_key, dimension_hash(d)));
+            SobolLayout::PaddedPairs => self.padded_2d(d),
+            SobolLayout::Global => {
+                let e = d.wrapping_add(1);
                 Vec2::new(
-                    self.scrambled(index, 0, d),
-                    self.scrambled(index, 1, d.wrapping_add(1)),
+                    self.global_1d(self.global_index(d), d),
+                    self.global_1d(self.global_index(e), e),
                 )
             }
-            SobolLayout::Global => Vec2::new(self.global_1d(d), self.global_1d(d.wrapping_add(1))),
+        }
+    }
+
+    #[inline]
+    fn start(&mut self, pixel: glam::UVec2, sample_index: u64) {
+        self.cursor.start(pixel, sample_index);
+        self.padding_block = 0;
+        self.cursor.pixel_2d = self.value_2d(0);
+    }
+
+    /// The first 32 dimensions of the global layout — most draws of a
+    /// path — inline and call-free; padding blocks and the padded-pairs
+    /// layout out of line ([`SobolSampler::draw_1d`]).
+    #[inline]
+    fn next_1d(&mut self) -> f32 {
+        let d = self.cursor.dimension;
+        self.cursor.dimension = d.wrapping_add(1);
+        if self.layout == SobolLayout::Global && d < SOBOL_DIMENSIONS as u32 {
+            self.scrambled(self.cursor.index_in_pass, d as usize, d)
+        } else {
+            self.draw_1d(d)
+        }
+    }
+
+    /// As [`SobolSampler::next_1d`], for the pair (d, d + 1).
+    #[inline]
+    fn next_2d(&mut self) -> Vec2 {
+        let d = self.cursor.dimension;
+        let e = d.wrapping_add(1);
+        self.cursor.dimension = d.wrapping_add(2);
+        if self.layout == SobolLayout::Global && e < SOBOL_DIMENSIONS as u32 {
+            let index = self.cursor.index_in_pass;
+            Vec2::new(
+                self.scrambled(index, d as usize, d),
+                self.scrambled(index, e as usize, e),
+            )
+        } else {
+            self.draw_2d(d)
+        }
+    }
+}
+
+impl SobolSampler {
+    /// Dimension `d` drawn by `next_1d` beyond the inline case.
+    #[inline(never)]
+    fn draw_1d(&mut self, d: u32) -> f32 {
+        match self.layout {
+            SobolLayout::Global => {
+                let index = self.global_index_cached(d);
+                self.global_1d(index, d)
+            }
+            SobolLayout::PaddedPairs => self.padded_1d(d),
+        }
+    }
+
+    /// Dimensions `d`, `d + 1` drawn by `next_2d` beyond the inline case.
+    #[inline(never)]
+    fn draw_2d(&mut self, d: u32) -> Vec2 {
+        match self.layout {
+            SobolLayout::Global => {
+                let e = d.wrapping_add(1);
+                let (i, j) = (self.global_index_cached(d), self.global_index_cached(e));
+                Vec2::new(self.global_1d(i, d), self.global_1d(j, e))
+            }
+            SobolLayout::PaddedPairs => self.padded_2d(d),
         }
     }
 }
@@ -326,14 +508,41 @@ mod tests {
                 hash2(key, u64::from(d))
             );
         }
-        assert_eq!(
-            hash2_prehashed(key, TAG_SCRAMBLE_HASH),
-            hash2(key, TAG_SCRAMBLE)
-        );
+        for d in [0u32, 5, 127, 128, 4000] {
+            assert_eq!(
+                hash2_prehashed(key, scramble_word(d)),
+                hash2(key, u64::from(d) ^ TAG_SCRAMBLE)
+            );
+        }
         assert_eq!(
             hash2_prehashed(key, TAG_SHUFFLE_HASH),
             hash2(key, TAG_SHUFFLE)
         );
+    }
+
+    #[test]
+    fn reversed_points_are_the_bit_reversed_points() {
+        for d in 0..SOBOL_DIMENSIONS {
+            for i in (0..300u32).chain([u32::MAX, 0x8000_0001, 0x1234_5678]) {
+                assert_eq!(sobol_reversed(i, d), sobol_u32(i, d).reverse_bits());
+            }
+        }
+    }
+
+    /// The cached padding-block index gives the values of the uncached
+    /// `value_1d`/`value_2d`, through blocks and back.
+    #[test]
+    fn padding_cache_keeps_the_values() {
+        let mut s = SobolSampler::new(16, 3, SobolLayout::Global);
+        for index in [0u64, 5, 21] {
+            s.start(glam::UVec2::new(4, 9), index);
+            for d in (2..140).step_by(3) {
+                s.set_dimension(d);
+                let v = s.next_2d();
+                assert_eq!(v, s.value_2d(d), "dimension {d}");
+                assert_eq!(s.next_1d(), s.value_1d(d + 2), "dimension {}", d + 2);
+            }
+        }
     }
 
     #[test]
