@@ -153,6 +153,8 @@ pub struct PassBuffer {
     pub(super) window: PixelRect,
     pub(super) filter: Filter,
     pub(super) sums: Vec<WeightedSum>,
+    /// Filtered splat sums per pixel of the window; empty until the first
+    /// splat (integrators that do not splat never allocate or read it).
     pub(super) splats: Vec<[f64; 3]>,
     pub(super) aovs: Option<Vec<AovSum>>,
     pub(super) rejected: u64,
@@ -189,6 +191,9 @@ impl PassBuffer {
 
     fn splat(&mut self, s: Vec2, c: Rgb) {
         let w = self.window.width();
+        if self.splats.is_empty() {
+            self.splats = vec![[0.0; 3]; self.window.area()];
+        }
         for y in self.filter.pixel_range(s.y) {
             if y < self.window.y0 || y >= self.window.y1 {
                 continue;

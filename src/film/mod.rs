@@ -299,7 +299,7 @@ impl Film {
             window: self.window,
             filter: self.filter,
             sums: vec![WeightedSum::default(); self.window.area()],
-            splats: vec![[0.0; 3]; self.window.area()],
+            splats: Vec::new(),
             aovs: self.aovs.as_ref().map(|a| vec![AovSum::default(); a.len()]),
             rejected: 0,
         }
@@ -347,13 +347,16 @@ impl Film {
                 Estimator::Weighted => s.f,
                 Estimator::Unbiased => n,
             };
-            for c in 0..3 {
-                let mut v = if denom.abs() > 1e-300 {
-                    s.fl[c] / denom
-                } else {
-                    0.0
-                };
-                v += splat_scale * pass.splats[i][c];
+            // One division per pixel, not per channel.
+            let inv_denom = if denom.abs() > 1e-300 {
+                1.0 / denom
+            } else {
+                0.0
+            };
+            // No splat buffer: the pass has no splats (camera integrators).
+            let splat = pass.splats.get(i).copied().unwrap_or_default();
+            for (c, splat_c) in splat.into_iter().enumerate() {
+                let v = s.fl[c] * inv_denom + splat_scale * splat_c;
                 // Welford over pass values, weighted by pass size.
                 let delta = v - px.mean[c];
                 px.mean[c] += delta * weight;
