@@ -214,22 +214,34 @@ impl Camera {
     /// The camera ray through raster position `raster` (pixels, full
     /// image); `u_lens` picks the lens point (ignored by a pinhole). The
     /// direction is unit length; `t` runs over the clip range.
+    ///
+    /// A pinhole never touches `u_lens` (its dimensions are still drawn by
+    /// the caller, keeping the dimension layout of a thin lens). Its
+    /// direction `d` has forward component 1, so cos θ = 1/|d| and the clip
+    /// range is `near·|d|` … `far·|d|`: one square root and one division
+    /// per ray.
+    #[inline]
     pub fn generate_ray(&self, raster: Vec2, u_lens: Vec2) -> Ray {
         let d = self.pinhole_direction(raster);
-        let (o, dir) = if self.is_thin_lens() {
-            // `d` has forward component 1: the focus plane is at t = focus.
-            let p_focus = self.params.origin + self.params.focus_distance * d;
-            let o = self.lens_point(u_lens);
-            (o, (p_focus - o).normalize())
-        } else {
-            (self.params.origin, d.normalize())
-        };
-        let cos = dir.dot(self.forward);
+        if !self.is_thin_lens() {
+            let len = d.length();
+            return Ray::segment(
+                self.params.origin,
+                d * (1.0 / len),
+                self.params.near_clip * len,
+                self.params.far_clip * len,
+            );
+        }
+        // `d` has forward component 1: the focus plane is at t = focus.
+        let p_focus = self.params.origin + self.params.focus_distance * d;
+        let o = self.lens_point(u_lens);
+        let dir = (p_focus - o).normalize();
+        let inv_cos = 1.0 / dir.dot(self.forward);
         Ray::segment(
             o,
             dir,
-            self.params.near_clip / cos,
-            self.params.far_clip / cos,
+            self.params.near_clip * inv_cos,
+            self.params.far_clip * inv_cos,
         )
     }
 
