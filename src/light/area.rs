@@ -366,7 +366,7 @@ impl AreaLight {
             return None;
         }
         let distance = dist2.sqrt();
-        let wi = to_light / distance;
+        let wi = to_light * (1.0 / distance);
         let cos_l = -self.triangles[k].n.dot(wi);
         if cos_l == 0.0 || !(self.two_sided || cos_l > 0.0) {
             return None;
