@@ -44,16 +44,23 @@ pub fn invert_uniform_disk_polar(p: Vec2) -> Vec2 {
 /// θ = π/2 − φ, swaps them.
 #[inline]
 pub fn sample_uniform_disk_concentric(u: Vec2) -> Vec2 {
+    concentric_disk_and_radius(u).0
+}
+
+/// [`sample_uniform_disk_concentric`] and the radius of its point, |o_x|
+/// or |o_y| exactly (no square root: what Malley's method needs).
+#[inline]
+pub(crate) fn concentric_disk_and_radius(u: Vec2) -> (Vec2, f32) {
     let o = 2.0 * u - Vec2::ONE;
     if o == Vec2::ZERO {
-        return Vec2::ZERO;
+        return (Vec2::ZERO, 0.0);
     }
     if o.x.abs() > o.y.abs() {
         let (sin_phi, cos_phi) = sin_cos_quarter_turn(FRAC_PI_4 * (o.y / o.x));
-        Vec2::new(o.x * cos_phi, o.x * sin_phi)
+        (Vec2::new(o.x * cos_phi, o.x * sin_phi), o.x.abs())
     } else {
         let (sin_phi, cos_phi) = sin_cos_quarter_turn(FRAC_PI_4 * (o.x / o.y));
-        Vec2::new(o.y * sin_phi, o.y * cos_phi)
+        (Vec2::new(o.y * sin_phi, o.y * cos_phi), o.y.abs())
     }
 }
 

@@ -1,7 +1,7 @@
 //! Sampling the upper hemisphere (z ≥ 0): uniformly, and by cos θ with
 //! Malley's method.
 
-use super::sample_uniform_disk_concentric;
+use super::disk::concentric_disk_and_radius;
 use super::{INV_2PI, INV_PI, azimuth_to_unit, invert_uniform_disk_concentric};
 use glam::{Vec2, Vec3};
 use std::f32::consts::TAU;
@@ -43,10 +43,12 @@ pub fn invert_uniform_hemisphere(w: Vec3) -> Vec2 {
 /// Jacobian: projecting the disk onto the hemisphere maps area to solid
 /// angle with dA = cos θ dω, so the disk's density 1/π becomes
 /// cos θ / π per steradian. The concentric map keeps strata compact.
+///
+/// z = √((1 − r)(1 + r)) from the map's own radius r (exact, no square
+/// root of x² + y²), which keeps z accurate near the rim.
 #[inline]
 pub fn sample_cosine_hemisphere(u: Vec2) -> Vec3 {
-    let d = sample_uniform_disk_concentric(u);
-    let r = d.length();
+    let (d, r) = concentric_disk_and_radius(u);
     let z = ((1.0 - r) * (1.0 + r)).max(0.0).sqrt();
     Vec3::new(d.x, d.y, z)
 }
