@@ -77,7 +77,7 @@ fn centre_pixel(
         pass.merge_tile(buffer);
     }
     let mut film = film;
-    film.add_pass(pass, spp, 0.0);
+    film.add_pass(&pass, spp, 0.0);
     let img = film.image();
     f64::from(img.rgb[4 * 8 + 4].r)
 }
@@ -164,7 +164,7 @@ fn nan_inf_and_negative_samples_are_rejected_and_counted() {
     assert!(buffer.add_sample(Vec2::new(1.5, 0.5), Rgb::gray(2.0)));
     let mut pass = film.new_pass();
     pass.merge_tile(buffer);
-    film.add_pass(pass, 1, 0.0);
+    film.add_pass(&pass, 1, 0.0);
     assert_eq!(film.rejected(), 4);
     let img = film.image();
     assert_eq!(img.rgb, vec![Rgb::gray(1.0), Rgb::gray(2.0)]);
@@ -188,7 +188,7 @@ fn splats_are_filtered_and_scaled() {
     buffer.splat(Vec2::new(2.9, 1.1), Rgb::gray(4.0));
     let mut pass = film.new_pass();
     pass.merge_tile(buffer);
-    film.add_pass(pass, 1, 0.25);
+    film.add_pass(&pass, 1, 0.25);
     let img = film.image();
     assert_eq!(img.rgb[4 + 2], Rgb::gray(3.0));
     assert_eq!(img.rgb.iter().filter(|c| !c.is_black()).count(), 1);

@@ -161,6 +161,18 @@ pub struct PassBuffer {
 }
 
 impl PassBuffer {
+    /// Empties the buffer for the next pass, keeping its memory: a fresh
+    /// full-image buffer per pass cost ~8% of a 1-spp-per-pass render in
+    /// page faults and kernel page clearing (perf, Cornell box, 256²).
+    pub fn clear(&mut self) {
+        self.sums.fill(WeightedSum::default());
+        self.splats.clear();
+        if let Some(aovs) = &mut self.aovs {
+            aovs.fill(AovSum::default());
+        }
+        self.rejected = 0;
+    }
+
     /// Adds a tile's sums and then its splats, in that order. Call in a
     /// fixed tile order for thread-independent results.
     pub fn merge_tile(&mut self, tile: TileBuffer) {
@@ -192,7 +204,7 @@ impl PassBuffer {
     fn splat(&mut self, s: Vec2, c: Rgb) {
         let w = self.window.width();
         if self.splats.is_empty() {
-            self.splats = vec![[0.0; 3]; self.window.area()];
+            self.splats.resize(self.window.area(), [0.0; 3]);
         }
         for y in self.filter.pixel_range(s.y) {
             if y < self.window.y0 || y >= self.window.y1 {

@@ -334,7 +334,7 @@ impl Film {
     /// For a light tracer that traces one light path per camera sample,
     /// `splat_scale` = (image pixels) / (light paths in the pass), which is
     /// `1 / samples_per_pixel` when the whole image is rendered.
-    pub fn add_pass(&mut self, pass: PassBuffer, samples_per_pixel: u32, splat_scale: f64) {
+    pub fn add_pass(&mut self, pass: &PassBuffer, samples_per_pixel: u32, splat_scale: f64) {
         self.passes += 1;
         let n = f64::from(samples_per_pixel.max(1));
         // Weighted Welford: this pass's weight n over the total weight.
@@ -363,8 +363,8 @@ impl Film {
                 px.m2[c] += n * delta * (v - px.mean[c]);
             }
         }
-        if let (Some(dst), Some(src)) = (&mut self.aovs, pass.aovs) {
-            for (d, s) in dst.iter_mut().zip(&src) {
+        if let (Some(dst), Some(src)) = (&mut self.aovs, &pass.aovs) {
+            for (d, s) in dst.iter_mut().zip(src) {
                 d.merge(s);
             }
         }

@@ -242,6 +242,8 @@ fn render_in_pool(
     let mut pass_sizes = Vec::new();
     let mut estimated = None;
     let mut discarded_samples = 0;
+    // One pass buffer, cleared per pass (see `PassBuffer::clear`).
+    let mut pass_buffer = film.new_pass();
     let stop = loop {
         let Some(plan) = schedule.next(start.elapsed().as_secs_f64())? else {
             break if schedule.spp_reached() {
@@ -277,12 +279,12 @@ fn render_in_pool(
                 StopReason::TimeLimit
             };
         }
-        let mut buffer = film.new_pass();
+        pass_buffer.clear();
         for r in results.into_iter().flatten() {
             rays.add(&r.rays);
-            buffer.merge_tile(r.buffer);
+            pass_buffer.merge_tile(r.buffer);
         }
-        film.add_pass(buffer, plan.spp, splat_scale(plan.spp));
+        film.add_pass(&pass_buffer, plan.spp, splat_scale(plan.spp));
         pass_sizes.push(plan.spp);
         schedule.record(plan.spp, trace, pass_start.elapsed().as_secs_f64() - trace);
         if schedule.spp_reached() {
