@@ -74,6 +74,19 @@ def rmse(image, reference):
     return float(np.sqrt(np.mean(d * d)))
 
 
+def measurement(renderer, spp, repeat, load, build, wall, image, reference):
+    """One render's row: times, RMSE against the reference, samples/s (256² pixels)."""
+    return {"renderer": renderer, "spp": spp, "repeat": repeat,
+            "load_s": load, "build_s": build, "render_s": wall,
+            "rmse": rmse(image, reference),
+            "samples_per_s": 256 * 256 * spp / wall}
+
+
+def faster(best, row):
+    """The faster of two repeats (``best`` may be None)."""
+    return row if best is None or row["render_s"] < best["render_s"] else best
+
+
 def read_rgb(path):
     """The R, G, B layer of an EXR (ember writes variance layers too)."""
     import mitsuba as mi
@@ -103,12 +116,8 @@ def mitsuba_runs(variant, xml, reference, spp_levels, threads, repeat):
             dr.eval(image)
             pixels = np.array(image)
             wall = time.perf_counter() - t1
-            row = {"renderer": f"mitsuba {variant}", "spp": spp, "repeat": r,
-                   "load_s": load, "build_s": None, "render_s": wall,
-                   "rmse": rmse(pixels, reference),
-                   "samples_per_s": 256 * 256 * spp / wall}
-            if best is None or row["render_s"] < best["render_s"]:
-                best = row
+            best = faster(best, measurement(f"mitsuba {variant}", spp, r, load, None, wall,
+                                            pixels, reference))
         print(f"  {best['renderer']:22s} {spp:5d} spp: render {best['render_s']:7.3f} s "
               f"(load {best['load_s']:.3f} s), RMSE {best['rmse']:.5f}", flush=True)
         rows.append(best)
@@ -135,12 +144,8 @@ def ember_runs(ember, scene, reference, spp_levels, threads, repeat, extra):
                 wall = float(re.search(r"([0-9.]+) s wall", done.stderr).group(1))
                 build = re.search(r"built in ([0-9.]+) ms", done.stderr)
                 build = float(build.group(1)) / 1e3 if build else None
-                row = {"renderer": "ember", "spp": spp, "repeat": r,
-                       "load_s": total - wall, "build_s": build, "render_s": wall,
-                       "rmse": rmse(read_rgb(out), reference),
-                       "samples_per_s": 256 * 256 * spp / wall}
-                if best is None or row["render_s"] < best["render_s"]:
-                    best = row
+                best = faster(best, measurement("ember", spp, r, total - wall, build, wall,
+                                                read_rgb(out), reference))
             print(f"  {'ember':22s} {spp:5d} spp: render {best['render_s']:7.3f} s "
                   f"(load+build {best['load_s']:.3f} s), RMSE {best['rmse']:.5f}", flush=True)
             rows.append(best)

@@ -179,13 +179,7 @@ impl<'a> Bsdf<'a> {
         if ns.dot(ng) < 0.0 {
             ns = -ns;
         }
-        Bsdf {
-            bxdf,
-            ns,
-            ng,
-            tangent,
-            sidedness,
-        }
+        Bsdf::from_unit_normals(bxdf, ns, ng, tangent, sidedness)
     }
 
     /// [`Bsdf::new`] for normals the caller guarantees unit, finite, and
