@@ -52,8 +52,25 @@ static inline void query_args_init(query_args *q, uint32_t flags) {
 
 /* ------------------------------------------------- single-ray helpers */
 
+/*
+ * Embree reads `org_x..tnear` and `dir_x..time` of a single ray with one
+ * 16-byte load each, and recommends writing each with one 16-byte store
+ * (Embree API, "Performance Recommendations": store-to-load forwarding
+ * fails when a load spans several smaller stores, and the load then waits
+ * until the stores reach the cache). The ray we read was usually written
+ * field by field by Rust just before the call, so we read it field by
+ * field too (a 16-byte load of it would stall the same way) and store
+ * both blocks whole.
+ */
 static inline void load_ray(struct RTCRay *r, const ember_rtc_ray *in,
                             uint32_t mask) {
+#if EMBER_HAVE_MXCSR
+    /* volatile: keeps the compiler from merging the four reads into one
+     * 16-byte load. */
+    const volatile ember_rtc_ray *v = in;
+    _mm_storeu_ps(&r->org_x, _mm_setr_ps(v->org_x, v->org_y, v->org_z, v->tnear));
+    _mm_storeu_ps(&r->dir_x, _mm_setr_ps(v->dir_x, v->dir_y, v->dir_z, 0.0f));
+#else
     r->org_x = in->org_x;
     r->org_y = in->org_y;
     r->org_z = in->org_z;
@@ -62,6 +79,7 @@ static inline void load_ray(struct RTCRay *r, const ember_rtc_ray *in,
     r->dir_y = in->dir_y;
     r->dir_z = in->dir_z;
     r->time = 0.0f;
+#endif
     r->tfar = in->tfar;
     r->mask = mask;
     r->id = 0;
