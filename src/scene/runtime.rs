@@ -212,8 +212,13 @@ where
 impl Scene {
     /// The first hit of `ray`, as an interaction.
     pub fn intersect(&self, accel: &dyn Accel, ray: &Ray) -> Option<Interaction> {
-        let hit = accel.intersect(ray)?;
-        Some(self.interaction(ray, &surface_hit(&self.geometry, ray, &hit)))
+        // Borrowed where the backend wrote it, not moved out of the
+        // `Option`: the move copied it with two 16-byte loads spanning the
+        // backend's narrower stores, which cannot be forwarded from the
+        // store buffer and waited for them to reach the cache.
+        let hit = accel.intersect(ray);
+        let hit = hit.as_ref()?;
+        Some(self.interaction(ray, &surface_hit(&self.geometry, ray, hit)))
     }
 
     /// The interaction at `hit` of `ray`.
