@@ -71,6 +71,31 @@ pub(super) fn is_traceable(ray: &Ray) -> bool {
     ray.is_valid()
 }
 
+/// [`is_traceable`] for a single ray that was usually written field by
+/// field just before the call (a bounce or shadow ray).
+///
+/// `Ray::is_valid` vectorizes into two 16-byte loads of the ray. A load
+/// that spans several smaller stores still in the store buffer cannot be
+/// forwarded from them and waits until they reach the cache, which was a
+/// third of the time of the single-ray calls in a profile of the path
+/// tracer. So the eight fields are read one by one (volatile, so the
+/// compiler cannot merge the reads back); the check then runs on registers.
+#[inline(always)]
+pub(super) fn is_traceable_fresh(ray: &Ray) -> bool {
+    let field = |x: &f32| {
+        // SAFETY: `x` is a field of a live `&Ray`: valid for reads and
+        // aligned; a volatile read of a plain f32 has no other effect.
+        unsafe { std::ptr::read_volatile(x) }
+    };
+    let copy = Ray {
+        o: glam::Vec3::new(field(&ray.o.x), field(&ray.o.y), field(&ray.o.z)),
+        tnear: field(&ray.tnear),
+        d: glam::Vec3::new(field(&ray.d.x), field(&ray.d.y), field(&ray.d.z)),
+        tfar: field(&ray.tfar),
+    };
+    copy.is_valid()
+}
+
 /// Whether every ray of `rays` passes [`is_traceable`]: a fold without early
 /// exit or branches, which the compiler pipelines across rays (the common
 /// case of a batch, checked before the slower run splitting).

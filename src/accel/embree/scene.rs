@@ -14,7 +14,7 @@ use std::sync::Arc;
 
 use super::device::{Device, DeviceInfo, check};
 use super::ffi;
-use super::filter::{TraceableRays, for_each_run, is_traceable};
+use super::filter::{TraceableRays, for_each_run, is_traceable, is_traceable_fresh};
 use crate::accel::{AccelError, BuildQuality, Hit, PreparedGeometry, PreparedShape};
 use crate::geometry::Ray;
 
@@ -342,7 +342,7 @@ impl CommittedScene {
     /// default of 1, so a ray mask left at 0 would miss everything.
     #[inline]
     pub fn intersect_masked(&self, ray: &Ray, mask: u32) -> Option<Hit> {
-        if !is_traceable(ray) {
+        if !is_traceable_fresh(ray) {
             return None;
         }
         let mut hit = MaybeUninit::<Hit>::uninit();
@@ -371,7 +371,7 @@ impl CommittedScene {
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
         // SAFETY: committed, live scene and a valid ray (checked first).
-        is_traceable(ray) && unsafe { ffi::ember_rtc_occluded1(self.raw(), ray) }
+        is_traceable_fresh(ray) && unsafe { ffi::ember_rtc_occluded1(self.raw(), ray) }
     }
 
     /// The Embree mode a batch with `options` uses on this library (what
