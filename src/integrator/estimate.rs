@@ -41,6 +41,7 @@ use glam::{Vec2, Vec3};
 use super::TraceContext;
 use crate::bxdf::{LocalBsdf, TransportMode};
 use crate::color::Rgb;
+use crate::geometry::Ray;
 use crate::light::LightSampleContext;
 use crate::render::Strategy;
 use crate::sampling::{balance_heuristic, power_heuristic};
@@ -115,32 +116,56 @@ impl LightDraw {
     }
 }
 
-/// One weighted light sample at `it` (next-event estimation):
-/// `w_l f|cos| L V / p_l`, or black when the strategy does not sample the
-/// chosen light, the sample carries nothing, or the shadow ray is blocked.
-/// `ctx` must be `it.light_context(bsdf)` (MIS evaluates the same density
-/// later from it).
-pub fn sample_light(
-    cx: &mut TraceContext<'_>,
+/// A light sample that carries light, waiting for its visibility: the
+/// weighted contribution `w_l f|cos| L / p_l` it adds if nothing blocks
+/// `ray`, the shadow ray to the sampled point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowTest {
+    /// What the sample adds when visible.
+    pub contribution: Rgb,
+    /// The visibility ray ([`Interaction::shadow_ray`]).
+    pub ray: Ray,
+}
+
+impl ShadowTest {
+    /// What the sample adds once its shadow ray is traced: the
+    /// contribution, or black if the ray is `occluded`.
+    #[inline]
+    pub fn visible(&self, occluded: bool) -> Rgb {
+        if occluded {
+            Rgb::BLACK
+        } else {
+            self.contribution
+        }
+    }
+}
+
+/// The first half of one light sample at `it` (next-event estimation):
+/// draws the light and the point with `u`, and returns the weighted
+/// contribution with its shadow ray — `None` (adds nothing, no ray to
+/// trace) when the strategy does not sample the chosen light or the sample
+/// carries nothing. [`ShadowTest::visible`] is the second half, once
+/// the ray is traced (at once by [`sample_light`], in a batch by the
+/// batched path tracer). `ctx` must be `it.light_context(bsdf)` (MIS
+/// evaluates the same density later from it).
+#[inline]
+pub fn light_sample(
+    scene: &Scene,
     it: &Interaction,
     bsdf: &LocalBsdf,
     ctx: &LightSampleContext,
     mis: &MisWeights,
     u: LightDraw,
-) -> Rgb {
-    let Some((chosen, light)) = cx.scene.lights.sample(u.pick) else {
-        return Rgb::BLACK;
-    };
+) -> Option<ShadowTest> {
+    let (chosen, light) = scene.lights.sample(u.pick)?;
     let is_delta = light.is_delta();
     if !is_delta && !mis.samples_area_lights() {
-        return Rgb::BLACK;
+        return None;
     }
     // Matched by reference: the sample (~80 bytes) stays where the light
     // wrote it.
     let sampled = light.sample_li(ctx, u.point);
-    let Some(ls) = &sampled else {
-        return Rgb::BLACK;
-    };
+    let ls = sampled.as_ref()?;
     // The BSDF density is only needed for MIS, which delta lights skip.
     let (f, p_b) = if ls.is_delta {
         (bsdf.eval_cos(ls.wi, TransportMode::Radiance), 0.0)
@@ -149,17 +174,37 @@ pub fn sample_light(
     };
     let p_l = chosen.pmf * ls.pdf;
     if f.is_black() || p_l.is_nan() || p_l <= 0.0 {
-        return Rgb::BLACK;
+        return None;
     }
     let w = if ls.is_delta {
         1.0
     } else {
         mis.light(p_l, p_b)
     };
-    if w == 0.0 || cx.occluded(&it.shadow_ray(ls)) {
-        return Rgb::BLACK;
+    if w == 0.0 {
+        return None;
     }
-    f * ls.l * (w / p_l)
+    Some(ShadowTest {
+        contribution: f * ls.l * (w / p_l),
+        ray: it.shadow_ray(ls),
+    })
+}
+
+/// One weighted light sample at `it`, its shadow ray traced at once:
+/// `w_l f|cos| L V / p_l`, black when [`light_sample`] gives nothing or
+/// the shadow ray is blocked.
+pub fn sample_light(
+    cx: &mut TraceContext<'_>,
+    it: &Interaction,
+    bsdf: &LocalBsdf,
+    ctx: &LightSampleContext,
+    mis: &MisWeights,
+    u: LightDraw,
+) -> Rgb {
+    match light_sample(cx.scene, it, bsdf, ctx, mis, u) {
+        Some(test) => test.visible(cx.occluded(&test.ray)),
+        None => Rgb::BLACK,
+    }
 }
 
 /// Emission of the surface `hit` toward the previous vertex, found by a

@@ -10,7 +10,7 @@
 //! `w_b`, using the density of the light actually hit
 //! ([`super::estimate::emission_found`]) — then, if another segment is
 //! allowed, `n_l = light_samples` light samples weighted `w_l`
-//! ([`super::estimate::sample_light`]) and one BSDF sample that continues
+//! ([`super::estimate::light_sample`]) and one BSDF sample that continues
 //! the path. Its throughput `β` is the product of `f|cos|/p` and the
 //! roulette factors; the escaped ray adds the environment, weighted the
 //! same way. The strategy setting is honoured: `power` (default) and
@@ -54,6 +54,23 @@
 //! added to the result, so the film rejects the sample and counts it
 //! (`RenderStats::rejected`).
 //!
+//! # Drivers
+//!
+//! The estimator is written once, as a state machine over one path
+//! ([`PathState`]: β, L, `eta_scale`, the previous vertex for MIS, the
+//! segment count, the pending light samples and continuation). Each vertex
+//! is two steps: [`PathState::shade`] takes what the last segment found,
+//! adds its emission and draws the vertex's light samples (each a
+//! weighted contribution and a shadow ray, [`super::estimate::ShadowTest`])
+//! and its BSDF sample; once the shadow rays are traced,
+//! [`PathState::finish_vertex`] adds the visible light samples and
+//! continues the path (throughput, roulette). Two drivers run it: the
+//! scalar `li` traces every ray as it is needed, and the batched driver
+//! (`super::wavefront`) advances many paths together, tracing their
+//! segments and shadow rays in batches. Both draw the same random numbers
+//! and do the same arithmetic per path, in the same order, so they give
+//! bit-identical samples.
+//!
 //! # Dimensions
 //!
 //! Per vertex, from [`super::FIRST_INTEGRATOR_DIMENSION`]: `n_l` × (light
@@ -61,13 +78,17 @@
 //! 1D — `3 n_l + 4` dimensions, drawn together when the vertex scatters.
 
 use super::direct::mis_weights;
-use super::estimate::{LightDraw, emission_found, environment_found, sample_light};
+use super::estimate::{
+    LightDraw, MisWeights, ShadowTest, emission_found, environment_found, light_sample,
+};
 use super::{Integrator, LiSample, RayKind, TraceContext};
 use crate::bxdf::TransportMode;
 use crate::color::Rgb;
 use crate::film::Aovs;
 use crate::geometry::Ray;
 use crate::light::LightSampleContext;
+use crate::render::Settings;
+use crate::scene::Interaction;
 
 /// The most segments a path may have (what `max_depth = inf` means).
 pub const SEGMENT_LIMIT: u32 = 1 << 16;
@@ -83,6 +104,7 @@ pub const RR_MAX_SURVIVAL: f32 = 0.999;
 pub struct PathTracer;
 
 /// What the next vertex needs of the previous one for MIS.
+#[derive(Clone, Copy, Debug)]
 struct Previous {
     /// The previous receiver, as its light samples saw it.
     ctx: LightSampleContext,
@@ -99,101 +121,229 @@ pub fn rr_survival(beta: Rgb, eta_scale: f32) -> f32 {
         .clamp(RR_MIN_SURVIVAL, RR_MAX_SURVIVAL)
 }
 
+/// The settings a path reads at every vertex, derived once per driver
+/// call.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct PathParams {
+    mis: MisWeights,
+    /// `max_depth`, capped at [`SEGMENT_LIMIT`].
+    max_depth: u32,
+    rr: bool,
+    rr_depth: u32,
+}
+
+impl PathParams {
+    pub(super) fn new(settings: &Settings) -> PathParams {
+        PathParams {
+            mis: mis_weights(settings, 1),
+            max_depth: settings.max_depth.min(SEGMENT_LIMIT),
+            rr: settings.rr,
+            rr_depth: settings.rr_depth,
+        }
+    }
+}
+
+/// The BSDF sample that continues a path, kept from [`PathState::shade`]
+/// until [`PathState::finish_vertex`] applies it.
+#[derive(Clone, Copy, Debug)]
+struct Scatter {
+    /// `f|cos|/p` of the sample.
+    weight: Rgb,
+    /// `η'²` of a transmission, for `eta_scale`.
+    eta_squared: Option<f32>,
+    /// The vertex's roulette variate.
+    u_rr: f32,
+}
+
+/// One path of the estimator between ray queries (module doc, "Drivers"):
+/// what the scalar driver keeps on its stack and the batched driver keeps
+/// per lane (~170 bytes).
+#[derive(Clone, Debug)]
+pub(super) struct PathState {
+    /// The segment to trace next: the camera ray, then each continuation.
+    pub(super) ray: Ray,
+    /// Radiance gathered so far.
+    l: Rgb,
+    /// Throughput β.
+    beta: Rgb,
+    /// `Π η'²` over transmissions.
+    eta_scale: f32,
+    /// The first hit's AOVs.
+    aovs: Aovs,
+    /// The vertex the next segment leaves (`None`: the camera).
+    prev: Option<Previous>,
+    /// Segments traced so far.
+    segments: u32,
+    /// The current vertex's sum of light samples, completed as its shadow
+    /// rays are resolved.
+    pub(super) nee: Rgb,
+    /// The continuation sampled at the current vertex (`None`: the path
+    /// ends there once its light samples are added).
+    scatter: Option<Scatter>,
+}
+
+impl PathState {
+    /// A path about to trace `camera_ray`.
+    pub(super) fn new(camera_ray: Ray) -> PathState {
+        PathState {
+            ray: camera_ray,
+            l: Rgb::BLACK,
+            beta: Rgb::WHITE,
+            eta_scale: 1.0,
+            aovs: Aovs::default(),
+            prev: None,
+            segments: 0,
+            nee: Rgb::BLACK,
+            scatter: None,
+        }
+    }
+
+    /// The counter kind of [`PathState::ray`].
+    pub(super) fn ray_kind(&self) -> RayKind {
+        if self.segments == 0 {
+            RayKind::Camera
+        } else {
+            RayKind::Bounce
+        }
+    }
+
+    /// The sample's value once the path has ended.
+    pub(super) fn result(&self) -> LiSample {
+        LiSample {
+            l: self.l,
+            aovs: self.aovs,
+        }
+    }
+
+    /// The first half of a vertex: `hit` is what [`PathState::ray`] found
+    /// (`None`: it escaped). Adds the emission (or environment) it finds;
+    /// then, if another segment is allowed and the surface scatters, draws
+    /// the vertex's light samples, handing each [`ShadowTest`] to `shadow`
+    /// with the sum [`PathState::nee`] it belongs to, and the BSDF sample
+    /// that continues the path (into [`PathState::ray`]). Returns whether
+    /// the vertex waits for [`PathState::finish_vertex`] (false: the path
+    /// has ended).
+    #[inline]
+    pub(super) fn shade(
+        &mut self,
+        hit: Option<&Interaction>,
+        cx: &mut TraceContext<'_>,
+        params: &PathParams,
+        mut shadow: impl FnMut(&mut TraceContext<'_>, &mut Rgb, ShadowTest),
+    ) -> bool {
+        let mis = &params.mis;
+        self.segments += 1;
+        // Emission found by this segment.
+        let Some(it) = hit else {
+            self.l += self.beta
+                * match &self.prev {
+                    None => cx.scene.environment_radiance(self.ray.d),
+                    Some(p) => environment_found(cx.scene, &p.ctx, self.ray.d, p.p_b, mis),
+                };
+            return false;
+        };
+        if self.segments == 1 {
+            self.aovs = cx.first_hit_aovs(it);
+        }
+        self.l += self.beta
+            * match &self.prev {
+                None => cx.scene.le(it),
+                Some(p) => emission_found(cx.scene, it, &p.ctx, self.ray.d, p.p_b, mis),
+            };
+        if self.segments >= params.max_depth {
+            return false;
+        }
+        let mut scratch = None;
+        let local = cx.scene.bsdf(it, &mut scratch);
+        let Some(bsdf) = &local else {
+            return false;
+        };
+        let ctx = it.light_context(bsdf);
+        // Next-event estimation.
+        self.nee = Rgb::BLACK;
+        for _ in 0..mis.n_light {
+            let u = LightDraw::next(cx);
+            if bsdf.has_non_specular() {
+                if let Some(test) = light_sample(cx.scene, it, bsdf, &ctx, mis, u) {
+                    shadow(cx, &mut self.nee, test);
+                }
+            }
+        }
+        // The BSDF sample that continues the path.
+        let uc = cx.sampler.next_1d();
+        let u = cx.sampler.next_2d();
+        let u_rr = cx.sampler.next_1d();
+        self.scatter = bsdf.sample(uc, u, TransportMode::Radiance).map(|bs| {
+            // Only read if the path goes on.
+            self.prev = Some(Previous {
+                ctx,
+                p_b: (!bs.is_specular()).then_some(bs.pdf),
+            });
+            self.ray = it.spawn_ray(bs.wi);
+            Scatter {
+                weight: bs.weight(),
+                eta_squared: bs.flags.is_transmissive().then_some(bs.eta * bs.eta),
+                u_rr,
+            }
+        });
+        true
+    }
+
+    /// The second half of a vertex, once every shadow ray `shade` handed
+    /// out has been resolved into [`PathState::nee`]: adds the mean of the
+    /// light samples, then applies the BSDF sample and Russian roulette.
+    /// Returns whether the path goes on along [`PathState::ray`].
+    #[inline]
+    pub(super) fn finish_vertex(&mut self, params: &PathParams) -> bool {
+        let n_light = params.mis.n_light;
+        if n_light > 0 {
+            self.l += self.beta * self.nee * (1.0 / n_light as f32);
+        }
+        let Some(scatter) = self.scatter.take() else {
+            return false;
+        };
+        self.beta *= scatter.weight;
+        if let Some(e2) = scatter.eta_squared {
+            self.eta_scale *= e2;
+        }
+        if !self.beta.is_finite() {
+            self.l += self.beta;
+            return false;
+        }
+        if self.beta.is_black() {
+            return false;
+        }
+        // Russian roulette.
+        if params.rr && self.segments >= params.rr_depth {
+            let q = rr_survival(self.beta, self.eta_scale);
+            if scatter.u_rr >= q {
+                return false;
+            }
+            self.beta *= 1.0 / q;
+        }
+        true
+    }
+}
+
 impl Integrator for PathTracer {
     fn name(&self) -> &'static str {
         "path"
     }
 
+    /// The scalar driver: one path, each ray traced as it is needed.
     fn li(&self, camera_ray: &Ray, cx: &mut TraceContext<'_>) -> LiSample {
-        let settings = cx.settings;
-        let mis = mis_weights(settings, 1);
-        let max_depth = settings.max_depth.min(SEGMENT_LIMIT);
-        let mut l = Rgb::BLACK;
-        let mut beta = Rgb::WHITE;
-        let mut eta_scale = 1.0f32;
-        let mut aovs = Aovs::default();
-        let mut prev: Option<Previous> = None;
-        let mut ray = *camera_ray;
-        let mut segments = 0u32;
+        let params = PathParams::new(cx.settings);
+        let mut path = PathState::new(*camera_ray);
         loop {
-            let kind = if segments == 0 {
-                RayKind::Camera
-            } else {
-                RayKind::Bounce
-            };
-            let hit = cx.intersect(&ray, kind);
-            segments += 1;
-            // Emission found by this segment.
-            // Matched by reference: the interaction stays where it was built.
-            let Some(it) = &hit else {
-                l += beta
-                    * match &prev {
-                        None => cx.scene.environment_radiance(ray.d),
-                        Some(p) => environment_found(cx.scene, &p.ctx, ray.d, p.p_b, &mis),
-                    };
-                break;
-            };
-            if segments == 1 {
-                aovs = cx.first_hit_aovs(it);
-            }
-            l += beta
-                * match &prev {
-                    None => cx.scene.le(it),
-                    Some(p) => emission_found(cx.scene, it, &p.ctx, ray.d, p.p_b, &mis),
-                };
-            if segments >= max_depth {
-                break;
-            }
-            let mut scratch = None;
-            let local = cx.scene.bsdf(it, &mut scratch);
-            let Some(bsdf) = &local else {
-                break;
-            };
-            let ctx = it.light_context(bsdf);
-            // Next-event estimation.
-            let mut nee = Rgb::BLACK;
-            for _ in 0..mis.n_light {
-                let u = LightDraw::next(cx);
-                if bsdf.has_non_specular() {
-                    nee += sample_light(cx, it, bsdf, &ctx, &mis, u);
-                }
-            }
-            if mis.n_light > 0 {
-                l += beta * nee * (1.0 / mis.n_light as f32);
-            }
-            // Continue the path by BSDF sampling.
-            let uc = cx.sampler.next_1d();
-            let u = cx.sampler.next_2d();
-            let u_rr = cx.sampler.next_1d();
-            let Some(bs) = bsdf.sample(uc, u, TransportMode::Radiance) else {
-                break;
-            };
-            beta *= bs.weight();
-            if bs.flags.is_transmissive() {
-                eta_scale *= bs.eta * bs.eta;
-            }
-            if !beta.is_finite() {
-                l += beta;
-                break;
-            }
-            if beta.is_black() {
-                break;
-            }
-            prev = Some(Previous {
-                ctx,
-                p_b: (!bs.is_specular()).then_some(bs.pdf),
+            let hit = cx.intersect(&path.ray, path.ray_kind());
+            let pending = path.shade(hit.as_ref(), cx, &params, |cx, nee, test| {
+                *nee += test.visible(cx.occluded(&test.ray));
             });
-            ray = it.spawn_ray(bs.wi);
-            // Russian roulette.
-            if settings.rr && segments >= settings.rr_depth {
-                let q = rr_survival(beta, eta_scale);
-                if u_rr >= q {
-                    break;
-                }
-                beta *= 1.0 / q;
+            if !pending || !path.finish_vertex(&params) {
+                break;
             }
         }
-        LiSample { l, aovs }
+        path.result()
     }
 }
 
