@@ -11,7 +11,7 @@ use {
     ember::accel::embree::{
         BatchMode, BatchOptions, DeviceInfo, EmbreeAccel, MxcsrPolicy, TraceableRays,
     },
-    ember::accel::{Accel, AccelError, AccelOptions, Geometry, Hit, PreparedGeometry},
+    ember::accel::{Accel, AccelError, AccelOptions, Coherence, Geometry, Hit, PreparedGeometry},
     ember::geometry::Ray,
     embree_common::*,
     rayon::prelude::*,
@@ -103,19 +103,22 @@ embree_test! {
     fn trait_batch_methods_match_single_rays() {
         let accel = build(&junk_mixed_scene());
         let rays = rays_with_invalid_ones();
-        let mut hits = vec![Hit::MISS; rays.len()];
-        accel.intersect_batch(&rays, &mut hits);
-        let mut occluded = vec![false; rays.len()];
-        accel.occluded_batch(&rays, &mut occluded);
-        let differing = rays
-            .iter()
-            .zip(hits.iter().zip(&occluded))
-            .filter(|(r, (h, o))| {
-                accel.intersect(r).map(|x| (x.geom_id, x.prim_id)) != h.is_hit().then_some((h.geom_id, h.prim_id))
-                    || accel.occluded(r) != **o
-            })
-            .count();
-        assert_eq!(differing, 0);
+        // The coherence hint changes Embree's traversal, never the answer.
+        for coherence in [Coherence::Incoherent, Coherence::Coherent] {
+            let mut hits = vec![Hit::MISS; rays.len()];
+            accel.intersect_batch(&rays, &mut hits, coherence);
+            let mut occluded = vec![false; rays.len()];
+            accel.occluded_batch(&rays, &mut occluded, coherence);
+            let differing = rays
+                .iter()
+                .zip(hits.iter().zip(&occluded))
+                .filter(|(r, (h, o))| {
+                    accel.intersect(r).map(|x| (x.geom_id, x.prim_id)) != h.is_hit().then_some((h.geom_id, h.prim_id))
+                        || accel.occluded(r) != **o
+                })
+                .count();
+            assert_eq!(differing, 0, "{coherence:?}");
+        }
     }
 }
 
@@ -190,7 +193,7 @@ embree_test! {
             let parallel_occ: Vec<bool> = rays.par_iter().map(|r| accel.occluded(r)).collect();
             let mut batched = vec![Hit::MISS; rays.len()];
             batched.par_chunks_mut(256).zip(rays.par_chunks(256)).for_each(|(hits, rays)| {
-                accel.intersect_batch(rays, hits);
+                accel.intersect_batch(rays, hits, Coherence::Incoherent);
             });
             (parallel, parallel_occ, batched)
         });

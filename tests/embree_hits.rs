@@ -11,8 +11,8 @@ use embree_common::embree_test;
 use {
     ember::accel::embree::{self, EmbreeAccel, EmbreeOptions},
     ember::accel::{
-        Accel, AccelOptions, BuildQuality, Geometry, Hit, PreparedGeometry, Shape, Sphere,
-        TriangleMesh,
+        Accel, AccelOptions, BuildQuality, Coherence, Geometry, Hit, PreparedGeometry, Shape,
+        Sphere, TriangleMesh,
     },
     ember::geometry::Ray,
     embree_common::*,
@@ -212,9 +212,9 @@ embree_test! {
             assert_eq!(accel.stats().primitives, 0);
             let rays = random_rays(500, 3);
             let mut hits = vec![Hit::MISS; rays.len()];
-            accel.intersect_batch(&rays, &mut hits);
+            accel.intersect_batch(&rays, &mut hits, Coherence::Incoherent);
             let mut occluded = vec![true; rays.len()];
-            accel.occluded_batch(&rays, &mut occluded);
+            accel.occluded_batch(&rays, &mut occluded, Coherence::Incoherent);
             for (i, ray) in rays.iter().enumerate() {
                 assert!(accel.intersect(ray).is_none());
                 assert!(!accel.occluded(ray));

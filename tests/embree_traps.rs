@@ -13,7 +13,8 @@ use {
         self, BatchMode, BatchOptions, DeviceConfig, EmbreeAccel, MxcsrPolicy, TraceableRays,
     },
     ember::accel::{
-        Accel, AccelError, AccelOptions, Geometry, Hit, PreparedGeometry, Shape, TriangleMesh,
+        Accel, AccelError, AccelOptions, Coherence, Geometry, Hit, PreparedGeometry, Shape,
+        TriangleMesh,
     },
     ember::geometry::Ray,
     embree_common::*,
@@ -124,7 +125,7 @@ embree_test! {
         let ids: Vec<u32> = [0.0, 1.2, 1.7].iter().map(|&t| accel.intersect(&down(t)).expect("hit").prim_id).collect();
         assert_eq!(ids, vec![5, 6, 0]);
         let mut hits = vec![Hit::MISS; 3];
-        accel.intersect_batch(&[down(0.0), down(1.2), down(1.7)], &mut hits);
+        accel.intersect_batch(&[down(0.0), down(1.2), down(1.7)], &mut hits, Coherence::Coherent);
         assert_eq!(hits.iter().map(|h| h.prim_id).collect::<Vec<_>>(), vec![5, 6, 0]);
     }
 }

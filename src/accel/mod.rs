@@ -214,6 +214,21 @@ pub enum AccelError {
     },
 }
 
+/// What the rays of one batch query have in common: a hint for backends
+/// that trace coherent rays differently (Embree's
+/// `RTC_INTERSECT_CONTEXT_FLAG_COHERENT`, worth ~3x on camera and shadow
+/// rays through 16-wide packets, `docs/embree.md`). Results never depend
+/// on it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Coherence {
+    /// No pattern to rely on (bounce rays).
+    #[default]
+    Incoherent,
+    /// Neighbouring rays have nearby origins and similar directions (camera
+    /// rays of neighbouring samples, shadow rays toward one small light).
+    Coherent,
+}
+
 /// A ray-traversal backend.
 ///
 /// Implementations are `Send + Sync`: a built accelerator is immutable and is
@@ -236,16 +251,20 @@ pub trait Accel: Send + Sync {
     fn occluded(&self, ray: &Ray) -> bool;
 
     /// Closest hits of many rays; `hits[i]` becomes [`Hit::MISS`] on a miss.
-    /// Backends override this with their fastest batch path.
-    fn intersect_batch(&self, rays: &[Ray], hits: &mut [Hit]) {
+    /// Backends override this with their fastest batch path, which may use
+    /// the `coherence` hint (the default loop ignores it).
+    fn intersect_batch(&self, rays: &[Ray], hits: &mut [Hit], coherence: Coherence) {
+        let _ = coherence;
         assert_eq!(rays.len(), hits.len(), "one hit slot per ray");
         for (ray, hit) in rays.iter().zip(hits.iter_mut()) {
             *hit = self.intersect(ray).unwrap_or(Hit::MISS);
         }
     }
 
-    /// Occlusion of many rays.
-    fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool]) {
+    /// Occlusion of many rays (`coherence` as in
+    /// [`Accel::intersect_batch`]).
+    fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool], coherence: Coherence) {
+        let _ = coherence;
         assert_eq!(rays.len(), occluded.len(), "one result slot per ray");
         for (ray, o) in rays.iter().zip(occluded.iter_mut()) {
             *o = self.occluded(ray);

@@ -32,7 +32,9 @@ pub use timing::{RunSample, Summary};
 
 use crate::Error;
 use crate::accel::bvh::Bvh;
-use crate::accel::{Accel, Backend, BuildQuality, Geometry, Hit, PreparedGeometry, surface_hit};
+use crate::accel::{
+    Accel, Backend, BuildQuality, Coherence, Geometry, Hit, PreparedGeometry, surface_hit,
+};
 use crate::geometry::Ray;
 
 /// Which backends to time (`--accel`).
@@ -375,7 +377,7 @@ fn measure_group(
 /// thread, `runs` times.
 fn surface_hit_cost(bvh: &Bvh, set: &RaySet<'_>, runs: usize) -> SurfaceHitCost {
     let mut hits = vec![Hit::MISS; set.rays.len()];
-    bvh.intersect_batch(set.rays, &mut hits);
+    bvh.intersect_batch(set.rays, &mut hits, Coherence::Incoherent);
     let pairs: Vec<(Ray, Hit)> = set
         .rays
         .iter()

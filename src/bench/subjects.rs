@@ -8,7 +8,7 @@ use rayon::ThreadPool;
 
 use super::timing::{RunSample, run_partitioned};
 use crate::accel::bvh::Bvh;
-use crate::accel::{Accel, Backend, Hit};
+use crate::accel::{Accel, Backend, Coherence, Hit};
 use crate::geometry::Ray;
 
 #[cfg(ember_embree)]
@@ -163,6 +163,11 @@ pub fn run_variant(
     };
     let accel = subjects.accel(backend);
     let rays = set.rays;
+    let coherence = if set.coherent {
+        Coherence::Coherent
+    } else {
+        Coherence::Incoherent
+    };
     match (api, query) {
         (Api::Single, Query::Closest) => {
             run_partitioned(pool, rays.len(), chunk, setup, |s, range| {
@@ -186,12 +191,12 @@ pub fn run_variant(
             run_partitioned(pool, rays.len(), chunk, setup, |s, range| match query {
                 Query::Closest => {
                     let out = &mut s.hits[..range.len()];
-                    accel.intersect_batch(&rays[range], out);
+                    accel.intersect_batch(&rays[range], out, coherence);
                     count_hits(out)
                 }
                 Query::Occluded => {
                     let out = &mut s.occluded[..range.len()];
-                    accel.occluded_batch(&rays[range], out);
+                    accel.occluded_batch(&rays[range], out, coherence);
                     count_true(out)
                 }
             })

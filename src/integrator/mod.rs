@@ -14,6 +14,17 @@
 //! - **debug** integrators (albedo, normal, depth, ao) return a value of
 //!   the first hit.
 //!
+//! # Batches
+//!
+//! The render loop calls [`Integrator::li`] once per camera sample, or —
+//! for an integrator whose [`Integrator::batches`] says so — hands it the
+//! camera samples of a tile in a [`CameraBatch`] through
+//! [`Integrator::li_batch`], which may trace their rays together
+//! ([`Accel::intersect_batch`]; the path tracer's batched driver does).
+//! Either way each sample gets the same value bit for bit: a batch lane has
+//! its own sampler, positioned as `li`'s would be, and the loop records the
+//! values in sample order.
+//!
 //! Every integrator returns the first hit's AOVs ([`Aovs::at`], through
 //! [`TraceContext::first_hit_aovs`]: only when some are requested) with
 //! its radiance, so the render loop writes albedo/normal/depth layers for
@@ -41,6 +52,7 @@ mod estimate;
 mod light_tracer;
 mod path;
 mod simple;
+mod wavefront;
 
 use glam::{UVec2, Vec2};
 
@@ -107,10 +119,16 @@ impl RayCounters {
     }
 
     fn count(&mut self, kind: RayKind) {
+        self.count_n(kind, 1);
+    }
+
+    /// Counts `n` rays of `kind` (a batch query).
+    pub fn count_n(&mut self, kind: RayKind, n: usize) {
+        let n = n as u64;
         match kind {
-            RayKind::Camera => self.camera += 1,
-            RayKind::Bounce => self.bounce += 1,
-            RayKind::Shadow => self.shadow += 1,
+            RayKind::Camera => self.camera += n,
+            RayKind::Bounce => self.bounce += n,
+            RayKind::Shadow => self.shadow += n,
         }
     }
 }
@@ -167,6 +185,94 @@ impl TraceContext<'_> {
     }
 }
 
+/// What [`Integrator::li_batch`] may use besides the batch: a
+/// [`TraceContext`] without the per-sample sampler and pixel.
+pub struct BatchContext<'a> {
+    /// The scene.
+    pub scene: &'a Scene,
+    /// The accelerator built over `scene.geometry`.
+    pub accel: &'a dyn Accel,
+    /// The settings.
+    pub settings: &'a Settings,
+    /// Ray counters of this tile.
+    pub counters: &'a mut RayCounters,
+    /// The tile's film buffer, for splats.
+    pub film: &'a mut TileBuffer,
+}
+
+impl BatchContext<'_> {
+    /// The context `li` sees for one camera sample of `pixel` drawn from
+    /// `sampler`.
+    pub fn sample<'b>(&'b mut self, sampler: &'b mut Sampler, pixel: UVec2) -> TraceContext<'b> {
+        TraceContext {
+            scene: self.scene,
+            accel: self.accel,
+            settings: self.settings,
+            sampler,
+            counters: self.counters,
+            film: self.film,
+            pixel,
+        }
+    }
+}
+
+/// Camera samples evaluated together by [`Integrator::li_batch`]: lane `i`
+/// is the camera ray `rays[i]` of pixel `pixels[i]` with its own sampler
+/// `samplers[i]` (a copy positioned at that sample, cursor at
+/// [`FIRST_INTEGRATOR_DIMENSION`]), and its value goes to `results[i]`.
+/// Buffers are kept across [`CameraBatch::clear`], so a tile allocates
+/// them once.
+#[derive(Clone, Debug, Default)]
+pub struct CameraBatch {
+    /// Camera rays.
+    pub rays: Vec<Ray>,
+    /// Their pixels (sample-region coordinates).
+    pub pixels: Vec<UVec2>,
+    /// Their samplers.
+    pub samplers: Vec<Sampler>,
+    /// Their values, written by [`Integrator::li_batch`].
+    pub results: Vec<LiSample>,
+}
+
+impl CameraBatch {
+    /// An empty batch with room for `lanes` samples.
+    pub fn with_capacity(lanes: usize) -> CameraBatch {
+        CameraBatch {
+            rays: Vec::with_capacity(lanes),
+            pixels: Vec::with_capacity(lanes),
+            samplers: Vec::with_capacity(lanes),
+            results: Vec::with_capacity(lanes),
+        }
+    }
+
+    /// Samples in the batch.
+    pub fn len(&self) -> usize {
+        self.rays.len()
+    }
+
+    /// Whether the batch has no samples.
+    pub fn is_empty(&self) -> bool {
+        self.rays.is_empty()
+    }
+
+    /// Adds the camera sample along `ray` of `pixel`, with a copy of
+    /// `sampler` (positioned at it) and a default result.
+    pub fn push(&mut self, ray: Ray, pixel: UVec2, sampler: &Sampler) {
+        self.rays.push(ray);
+        self.pixels.push(pixel);
+        self.samplers.push(sampler.clone());
+        self.results.push(LiSample::default());
+    }
+
+    /// Removes every sample, keeping the buffers.
+    pub fn clear(&mut self) {
+        self.rays.clear();
+        self.pixels.clear();
+        self.samplers.clear();
+        self.results.clear();
+    }
+}
+
 /// The value of one camera sample.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LiSample {
@@ -201,6 +307,25 @@ pub trait Integrator: Send + Sync {
     /// integrators that do not splat.
     fn light_paths_per_sample(&self) -> u32 {
         0
+    }
+
+    /// Whether the render loop should evaluate camera samples in batches
+    /// with [`Integrator::li_batch`] when tracing with `accel` (the
+    /// default: no, one [`Integrator::li`] per sample). An integrator that
+    /// says yes overrides `li_batch` with a driver that pays off there.
+    fn batches(&self, accel: &dyn Accel) -> bool {
+        let _ = accel;
+        false
+    }
+
+    /// Writes the value of every lane of `batch` to `batch.results`: the
+    /// values `li` gives, bit for bit, and the same rays counted. The
+    /// default calls `li` lane by lane.
+    fn li_batch(&self, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
+        for i in 0..batch.len() {
+            let mut tcx = cx.sample(&mut batch.samplers[i], batch.pixels[i]);
+            batch.results[i] = self.li(&batch.rays[i], &mut tcx);
+        }
     }
 }
 

@@ -81,7 +81,8 @@ use super::direct::mis_weights;
 use super::estimate::{
     LightDraw, MisWeights, ShadowTest, emission_found, environment_found, light_sample,
 };
-use super::{Integrator, LiSample, RayKind, TraceContext};
+use super::{BatchContext, CameraBatch, Integrator, LiSample, RayKind, TraceContext};
+use crate::accel::Accel;
 use crate::bxdf::TransportMode;
 use crate::color::Rgb;
 use crate::film::Aovs;
@@ -273,18 +274,20 @@ impl PathState {
         let uc = cx.sampler.next_1d();
         let u = cx.sampler.next_2d();
         let u_rr = cx.sampler.next_1d();
-        self.scatter = bsdf.sample(uc, u, TransportMode::Radiance).map(|bs| {
-            // Only read if the path goes on.
-            self.prev = Some(Previous {
-                ctx,
-                p_b: (!bs.is_specular()).then_some(bs.pdf),
-            });
-            self.ray = it.spawn_ray(bs.wi);
-            Scatter {
-                weight: bs.weight(),
-                eta_squared: bs.flags.is_transmissive().then_some(bs.eta * bs.eta),
-                u_rr,
-            }
+        let Some(bs) = bsdf.sample(uc, u, TransportMode::Radiance) else {
+            self.scatter = None;
+            return true;
+        };
+        // Only read if the path goes on.
+        self.prev = Some(Previous {
+            ctx,
+            p_b: (!bs.is_specular()).then_some(bs.pdf),
+        });
+        self.ray = it.spawn_ray(bs.wi);
+        self.scatter = Some(Scatter {
+            weight: bs.weight(),
+            eta_squared: bs.flags.is_transmissive().then_some(bs.eta * bs.eta),
+            u_rr,
         });
         true
     }
@@ -344,6 +347,18 @@ impl Integrator for PathTracer {
             }
         }
         path.result()
+    }
+
+    /// Batches wherever the backend has a batch path of its own (Embree's
+    /// packets); the BVH's batch query is a loop of single rays, where the
+    /// batched driver only adds its bookkeeping (measured: docs/benchmarks.md).
+    fn batches(&self, accel: &dyn Accel) -> bool {
+        accel.backend() == crate::accel::Backend::Embree
+    }
+
+    /// The batched driver ([`super::wavefront`]).
+    fn li_batch(&self, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
+        super::wavefront::li_batch(batch, cx);
     }
 }
 

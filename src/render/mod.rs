@@ -36,7 +36,11 @@ pub use target::{MIN_PASSES_FOR_TARGET, estimated_error};
 use crate::Error;
 use crate::accel::Accel;
 use crate::film::{Film, Filter, PixelRect, TileBuffer};
-use crate::integrator::{FIRST_INTEGRATOR_DIMENSION, Integrator, RayCounters, TraceContext};
+use crate::geometry::Ray;
+use crate::integrator::{
+    BatchContext, CameraBatch, FIRST_INTEGRATOR_DIMENSION, Integrator, LiSample, RayCounters,
+};
+use crate::sampler::Sampler;
 use crate::scene::Scene;
 use schedule::{PlannedPass, Schedule};
 
@@ -109,6 +113,11 @@ fn pixel_id(x: i64, y: i64) -> UVec2 {
     UVec2::new(x.rem_euclid(1 << 32) as u32, y.rem_euclid(1 << 32) as u32)
 }
 
+/// The most camera samples the render loop hands
+/// [`Integrator::li_batch`] at once: a tile's pass up to this many, in
+/// sample order (measured: docs/benchmarks.md, "Batched path tracing").
+pub const MAX_BATCH_LANES: usize = 1024;
+
 #[allow(clippy::too_many_arguments)]
 fn render_tile(
     tile: PixelRect,
@@ -122,46 +131,144 @@ fn render_tile(
     let settings = &scene.settings;
     let mut buffer = film.tile_buffer(tile);
     let mut rays = RayCounters::default();
-    let mut sampler = plan.sampler.clone();
-    let n = u64::from(plan.spp);
-    let clamp = settings.clamp;
-    let light_scale = settings.light_scale;
-    for y in tile.y0..tile.y1 {
-        for x in tile.x0..tile.x1 {
-            let pixel = pixel_id(x, y);
-            for j in 0..n {
-                sampler.start_pixel_sample(pixel, plan.first_index + j);
-                let raster = Vec2::new(x as f32, y as f32) + sampler.pixel_2d();
-                let u_lens = sampler.next_2d();
-                debug_assert_eq!(sampler.dimension(), FIRST_INTEGRATOR_DIMENSION);
-                let ray = scene.camera.generate_ray(raster, u_lens);
-                let sample = {
-                    let mut cx = TraceContext {
-                        scene,
-                        accel,
-                        settings,
-                        sampler: &mut sampler,
-                        counters: &mut rays,
-                        film: &mut buffer,
-                        pixel,
-                    };
-                    integrator.li(&ray, &mut cx)
-                };
-                let mut l = sample.l;
-                if light_scale != 1.0 {
-                    l *= light_scale;
-                }
-                if clamp > 0.0 && l.max_channel() > clamp {
-                    l *= clamp / l.max_channel();
-                }
-                buffer.add_sample(raster, l);
-                if want_aovs {
-                    buffer.add_aovs(raster, &sample.aovs);
+    let samples = TileSamples {
+        tile,
+        plan,
+        scene,
+        integrator,
+        recorder: Recorder::new(settings, want_aovs),
+    };
+    let mut cx = BatchContext {
+        scene,
+        accel,
+        settings,
+        counters: &mut rays,
+        film: &mut buffer,
+    };
+    if integrator.batches(accel) {
+        samples.batched(&mut cx, MAX_BATCH_LANES);
+    } else {
+        samples.one_by_one(&mut cx);
+    }
+    TileResult { buffer, rays }
+}
+
+/// The camera samples of one tile in one pass, in the film's order (rows,
+/// pixels, samples), and what becomes of their values.
+struct TileSamples<'a> {
+    tile: PixelRect,
+    plan: &'a PlannedPass,
+    scene: &'a Scene,
+    integrator: &'a dyn Integrator,
+    recorder: Recorder,
+}
+
+impl TileSamples<'_> {
+    /// One [`Integrator::li`] per sample.
+    fn one_by_one(&self, cx: &mut BatchContext<'_>) {
+        let mut sampler = self.plan.sampler.clone();
+        let tile = self.tile;
+        for y in tile.y0..tile.y1 {
+            for x in tile.x0..tile.x1 {
+                let pixel = pixel_id(x, y);
+                for j in 0..self.plan.spp {
+                    let (raster, ray) = self.camera_sample(&mut sampler, x, y, j);
+                    let sample = self
+                        .integrator
+                        .li(&ray, &mut cx.sample(&mut sampler, pixel));
+                    self.recorder.record(cx.film, raster, &sample);
                 }
             }
         }
     }
-    TileResult { buffer, rays }
+
+    /// [`Integrator::li_batch`] on batches of up to `max_lanes` samples,
+    /// whose values are then recorded in sample order. Out of line, so
+    /// that `one_by_one`'s loop is compiled as if it were alone.
+    #[inline(never)]
+    fn batched(&self, cx: &mut BatchContext<'_>, max_lanes: usize) {
+        let mut sampler = self.plan.sampler.clone();
+        let tile = self.tile;
+        let lanes = (tile.area() * self.plan.spp as usize).clamp(1, max_lanes);
+        let mut batch = CameraBatch::with_capacity(lanes);
+        let mut rasters = Vec::with_capacity(lanes);
+        for y in tile.y0..tile.y1 {
+            for x in tile.x0..tile.x1 {
+                let pixel = pixel_id(x, y);
+                for j in 0..self.plan.spp {
+                    let (raster, ray) = self.camera_sample(&mut sampler, x, y, j);
+                    batch.push(ray, pixel, &sampler);
+                    rasters.push(raster);
+                    if batch.len() == lanes {
+                        self.flush(&mut batch, &mut rasters, cx);
+                    }
+                }
+            }
+        }
+        self.flush(&mut batch, &mut rasters, cx);
+    }
+
+    /// Evaluates `batch` and records its values at `rasters`, then empties
+    /// both.
+    fn flush(&self, batch: &mut CameraBatch, rasters: &mut Vec<Vec2>, cx: &mut BatchContext<'_>) {
+        if batch.is_empty() {
+            return;
+        }
+        self.integrator.li_batch(batch, cx);
+        for (&raster, sample) in rasters.iter().zip(&batch.results) {
+            self.recorder.record(cx.film, raster, sample);
+        }
+        batch.clear();
+        rasters.clear();
+    }
+
+    /// The film position and camera ray of sample `j` of pixel `(x, y)`,
+    /// the sampler left at the integrator's first dimension.
+    #[inline(always)]
+    fn camera_sample(&self, sampler: &mut Sampler, x: i64, y: i64, j: u32) -> (Vec2, Ray) {
+        sampler.start_pixel_sample(pixel_id(x, y), self.plan.first_index + u64::from(j));
+        let raster = Vec2::new(x as f32, y as f32) + sampler.pixel_2d();
+        let u_lens = sampler.next_2d();
+        debug_assert_eq!(sampler.dimension(), FIRST_INTEGRATOR_DIMENSION);
+        (raster, self.scene.camera.generate_ray(raster, u_lens))
+    }
+}
+
+/// What the render loop does to each camera sample's value before the
+/// film: the settings, read once per tile.
+#[derive(Clone, Copy, Debug)]
+struct Recorder {
+    light_scale: f32,
+    clamp: f32,
+    want_aovs: bool,
+}
+
+impl Recorder {
+    fn new(settings: &Settings, want_aovs: bool) -> Recorder {
+        Recorder {
+            light_scale: settings.light_scale,
+            clamp: settings.clamp,
+            want_aovs,
+        }
+    }
+
+    /// Adds `sample` at film position `raster`: scaled by `light_scale`,
+    /// clamped to `clamp` (largest channel), with its AOVs if the film
+    /// keeps them.
+    #[inline(always)]
+    fn record(&self, buffer: &mut TileBuffer, raster: Vec2, sample: &LiSample) {
+        let mut l = sample.l;
+        if self.light_scale != 1.0 {
+            l *= self.light_scale;
+        }
+        if self.clamp > 0.0 && l.max_channel() > self.clamp {
+            l *= self.clamp / l.max_channel();
+        }
+        buffer.add_sample(raster, l);
+        if self.want_aovs {
+            buffer.add_aovs(raster, &sample.aovs);
+        }
+    }
 }
 
 /// A film for `scene`'s settings.

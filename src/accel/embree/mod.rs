@@ -41,7 +41,9 @@ pub use device::{
 pub use filter::TraceableRays;
 pub use scene::{BatchMode, BatchOptions, CommittedScene, MxcsrPolicy, SceneBuilder, SceneOptions};
 
-use super::{Accel, AccelError, AccelOptions, Backend, BuildStats, Hit, PreparedGeometry};
+use super::{
+    Accel, AccelError, AccelOptions, Backend, BuildStats, Coherence, Hit, PreparedGeometry,
+};
 use crate::geometry::Ray;
 
 /// Everything that configures an [`EmbreeAccel`].
@@ -151,6 +153,14 @@ impl EmbreeAccel {
     pub fn set_batch_options(&mut self, batch: BatchOptions) {
         self.batch = batch;
     }
+
+    /// The options of an [`Accel`] batch query with hint `coherence`.
+    fn options_for(&self, coherence: Coherence) -> BatchOptions {
+        BatchOptions {
+            coherent: self.batch.coherent || coherence == Coherence::Coherent,
+            ..self.batch
+        }
+    }
 }
 
 impl Accel for EmbreeAccel {
@@ -174,18 +184,26 @@ impl Accel for EmbreeAccel {
         self.scene.occluded(ray)
     }
 
-    /// Panics if Embree reports an error, which with a committed scene and
-    /// filtered rays means an unsupported batch mode was configured with
+    /// With the configured [`BatchOptions`], Embree's coherent flag set if
+    /// they set it or `coherence` asks for it. Panics if Embree reports an
+    /// error, which with a committed scene and filtered rays means an
+    /// unsupported batch mode was configured with
     /// [`EmbreeAccel::set_batch_options`] or Embree itself failed.
-    fn intersect_batch(&self, rays: &[Ray], hits: &mut [Hit]) {
-        if let Err(e) = self.scene.intersect_batch(rays, hits, self.batch) {
+    fn intersect_batch(&self, rays: &[Ray], hits: &mut [Hit], coherence: Coherence) {
+        if let Err(e) = self
+            .scene
+            .intersect_batch(rays, hits, self.options_for(coherence))
+        {
             panic!("{e}");
         }
     }
 
-    /// Panics as [`EmbreeAccel::intersect_batch`].
-    fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool]) {
-        if let Err(e) = self.scene.occluded_batch(rays, occluded, self.batch) {
+    /// As [`EmbreeAccel::intersect_batch`].
+    fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool], coherence: Coherence) {
+        if let Err(e) = self
+            .scene
+            .occluded_batch(rays, occluded, self.options_for(coherence))
+        {
             panic!("{e}");
         }
     }

@@ -1,0 +1,127 @@
+//! The path tracer's batched ("wavefront") driver: the paths of a
+//! [`CameraBatch`] advance together, one stage at a time, so that each kind
+//! of ray is traced in one batch query (Embree's 16-wide packets; Laine,
+//! Karras & Aila, "Megakernels Considered Harmful", HPG 2013, for the
+//! structure).
+//!
+//! Per round, over the live paths in lane order:
+//!
+//! 1. their next segments (the camera rays in the first round, coherent;
+//!    continuations after) through [`Accel::intersect_batch`];
+//! 2. [`PathState::shade`] on each hit or miss, which queues the vertex's
+//!    shadow tests (lane, contribution, ray) and drops the paths that end;
+//! 3. the queued shadow rays through [`Accel::occluded_batch`] (coherent in
+//!    the first round: from nearby points toward the lights), each visible
+//!    contribution added to its path's
+//!    [`PathState::nee`] in queue order — per path, the order of its light
+//!    samples, as the scalar driver adds them;
+//! 4. [`PathState::finish_vertex`], dropping the paths that end (compaction:
+//!    the live list keeps lane order).
+//!
+//! Every path draws from its own lane's sampler and runs the estimator's
+//! arithmetic in the scalar driver's order, so each lane's value is
+//! bit-identical to `li` (`tests/render_batches.rs`). The buffers live per
+//! thread and are reused by every batch.
+
+use std::cell::RefCell;
+
+use super::estimate::ShadowTest;
+use super::path::{PathParams, PathState};
+use super::{BatchContext, CameraBatch, RayKind};
+use crate::accel::{Coherence, Hit, surface_hit};
+use crate::geometry::Ray;
+
+/// The per-thread working set of the driver (about 400 bytes per lane
+/// with one light sample per vertex).
+#[derive(Default)]
+struct Buffers {
+    /// One path per lane.
+    paths: Vec<PathState>,
+    /// Lanes whose path is still live, in lane order.
+    live: Vec<u32>,
+    /// The live paths' segments and what they hit.
+    rays: Vec<Ray>,
+    hits: Vec<Hit>,
+    /// Queued shadow tests with their lanes, their rays and the answers.
+    tests: Vec<(u32, ShadowTest)>,
+    shadow_rays: Vec<Ray>,
+    occluded: Vec<bool>,
+}
+
+thread_local! {
+    static BUFFERS: RefCell<Buffers> = RefCell::new(Buffers::default());
+}
+
+/// Evaluates every lane of `batch` with the path tracer (module doc).
+pub(super) fn li_batch(batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
+    BUFFERS.with(|b| run(&mut b.borrow_mut(), batch, cx));
+}
+
+fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
+    let params = PathParams::new(cx.settings);
+    let (scene, accel) = (cx.scene, cx.accel);
+    b.paths.clear();
+    b.paths
+        .extend(batch.rays.iter().map(|&ray| PathState::new(ray)));
+    b.live.clear();
+    b.live.extend(0..batch.len() as u32);
+    let mut kind = RayKind::Camera;
+    while !b.live.is_empty() {
+        // 1. Trace the live paths' segments.
+        let n = b.live.len();
+        b.rays.clear();
+        b.rays
+            .extend(b.live.iter().map(|&i| b.paths[i as usize].ray));
+        b.hits.resize(n, Hit::MISS);
+        // Camera rays, and the shadow rays from their hits, are coherent;
+        // after a bounce neither is (measured: the flag on later shadow
+        // rays costs ~4% more instructions in Embree).
+        let coherence = match kind {
+            RayKind::Camera => Coherence::Coherent,
+            _ => Coherence::Incoherent,
+        };
+        accel.intersect_batch(&b.rays, &mut b.hits[..n], coherence);
+        cx.counters.count_n(kind, n);
+        // 2. Shade the vertices, queueing their shadow rays.
+        b.tests.clear();
+        let mut kept = 0;
+        for k in 0..n {
+            let lane = b.live[k];
+            let i = lane as usize;
+            let (ray, hit) = (&b.rays[k], &b.hits[k]);
+            let it = hit
+                .is_hit()
+                .then(|| scene.interaction(ray, &surface_hit(&scene.geometry, ray, hit)));
+            let mut tcx = cx.sample(&mut batch.samplers[i], batch.pixels[i]);
+            let tests = &mut b.tests;
+            let pending = b.paths[i].shade(it.as_ref(), &mut tcx, &params, |_, _, test| {
+                tests.push((lane, test));
+            });
+            if pending {
+                b.live[kept] = lane;
+                kept += 1;
+            }
+        }
+        b.live.truncate(kept);
+        // 3. Resolve the shadow rays.
+        if !b.tests.is_empty() {
+            let m = b.tests.len();
+            b.shadow_rays.clear();
+            b.shadow_rays.extend(b.tests.iter().map(|(_, t)| t.ray));
+            b.occluded.resize(m, false);
+            accel.occluded_batch(&b.shadow_rays, &mut b.occluded[..m], coherence);
+            cx.counters.count_n(RayKind::Shadow, m);
+            for ((lane, test), &occluded) in b.tests.iter().zip(&b.occluded) {
+                b.paths[*lane as usize].nee += test.visible(occluded);
+            }
+        }
+        // 4. Continue the paths.
+        let paths = &mut b.paths;
+        b.live
+            .retain(|&lane| paths[lane as usize].finish_vertex(&params));
+        kind = RayKind::Bounce;
+    }
+    for (result, path) in batch.results.iter_mut().zip(&b.paths) {
+        *result = path.result();
+    }
+}

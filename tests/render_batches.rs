@@ -1,0 +1,197 @@
+//! The path tracer's batched driver against its scalar one: the same film,
+//! bit for bit (values, variance, AOVs), and the same ray counts, on the
+//! Cornell box, the materials scene (glass, mirror-like metals, an area
+//! light and an environment) and Veach's MIS scene (four sphere lights and
+//! an environment), for each sampler kind, with Embree and the BVH.
+
+mod render_support;
+
+use ember::accel::Accel;
+use ember::film::FilmImage;
+use ember::geometry::Ray;
+use ember::integrator::{
+    BatchContext, CameraBatch, Integrator, LiSample, PathTracer, TraceContext,
+};
+use ember::render::{MAX_BATCH_LANES, RenderStats};
+use render_support::{crate_path, render_file};
+
+/// The path tracer with its scalar driver only: the render loop calls
+/// `li` per sample.
+struct Scalar;
+
+impl Integrator for Scalar {
+    fn name(&self) -> &'static str {
+        "path (scalar)"
+    }
+
+    fn li(&self, ray: &Ray, cx: &mut TraceContext<'_>) -> LiSample {
+        PathTracer.li(ray, cx)
+    }
+}
+
+/// The path tracer with its batched driver on every backend (the render
+/// loop uses it with Embree only).
+struct Batched;
+
+impl Integrator for Batched {
+    fn name(&self) -> &'static str {
+        "path (batched)"
+    }
+
+    fn li(&self, ray: &Ray, cx: &mut TraceContext<'_>) -> LiSample {
+        PathTracer.li(ray, cx)
+    }
+
+    fn batches(&self, _accel: &dyn Accel) -> bool {
+        true
+    }
+
+    fn li_batch(&self, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
+        PathTracer.li_batch(batch, cx);
+    }
+}
+
+/// Every value of the image as bits, AOVs included.
+fn bits(img: &FilmImage) -> Vec<u32> {
+    let rgb = |v: &[ember::color::Rgb]| -> Vec<u32> {
+        v.iter()
+            .flat_map(|c| c.to_array().map(f32::to_bits))
+            .collect()
+    };
+    let mut b = rgb(&img.rgb);
+    b.extend(rgb(img.variance.as_ref().expect("variance")));
+    b.extend(rgb(img.albedo.as_ref().expect("albedo")));
+    b.extend(
+        img.normal
+            .as_ref()
+            .expect("normal")
+            .iter()
+            .flat_map(|n| n.to_array().map(f32::to_bits)),
+    );
+    b.extend(
+        img.depth
+            .as_ref()
+            .expect("depth")
+            .iter()
+            .map(|d| d.to_bits()),
+    );
+    b.extend(&img.samples);
+    b
+}
+
+fn render(
+    scene: &str,
+    overrides: &[(&str, &str)],
+    integrator: &dyn Integrator,
+) -> (Vec<u32>, RenderStats) {
+    let mut all = vec![
+        ("resolution", "40x28"),
+        ("spp", "4"),
+        ("pass_spp", "2"),
+        ("seed", "3"),
+        ("threads", "2"),
+        ("aovs", "albedo,normal,depth,samples"),
+    ];
+    all.extend_from_slice(overrides);
+    let (_, film, stats) = render_file(&crate_path(scene), &all, Some(integrator));
+    (bits(&film.image()), stats)
+}
+
+fn backends() -> Vec<&'static str> {
+    if ember::accel::embree_available() {
+        vec!["bvh", "embree"]
+    } else {
+        vec!["bvh"]
+    }
+}
+
+/// Renders `scene` with both drivers and asserts identical films and ray
+/// counts; returns the film's bits.
+fn assert_drivers_agree(scene: &str, overrides: &[(&str, &str)]) -> Vec<u32> {
+    let (scalar, scalar_stats) = render(scene, overrides, &Scalar);
+    let (batched, batched_stats) = render(scene, overrides, &Batched);
+    let differing = scalar.iter().zip(&batched).filter(|(a, b)| a != b).count();
+    assert_eq!(
+        (scalar.len(), differing),
+        (batched.len(), 0),
+        "{scene} {overrides:?}: {differing} values differ"
+    );
+    assert_eq!(
+        scalar_stats.rays, batched_stats.rays,
+        "{scene} {overrides:?}"
+    );
+    assert_eq!(scalar_stats.rejected, batched_stats.rejected);
+    scalar
+}
+
+#[test]
+fn batched_and_scalar_drivers_give_bit_identical_films() {
+    for accel in backends() {
+        for sampler in ["independent", "qmc", "stratified"] {
+            let base = [("accel", accel), ("sampler", sampler)];
+            let cornell = assert_drivers_agree("scenes/cornell.toml", &base);
+            // The films carry light: the comparison is not of black images.
+            assert!(cornell.iter().any(|&b| f32::from_bits(b) > 0.1));
+            assert_drivers_agree("scenes/materials.toml", &base);
+            assert_drivers_agree("scenes/mis.toml", &base);
+        }
+        let accel = ("accel", accel);
+        // Two light samples per vertex, short paths with roulette from the
+        // first vertex, the other strategies, clamp and light scale.
+        for extra in [
+            [("light_samples", "2"), ("strategy", "balance")],
+            [("max_depth", "3"), ("rr_depth", "1")],
+            [("strategy", "bsdf"), ("clamp", "0.5")],
+            [("strategy", "light"), ("light_scale", "2")],
+        ] {
+            assert_drivers_agree("scenes/materials.toml", &[accel, extra[0], extra[1]]);
+            assert_drivers_agree("scenes/mis.toml", &[accel, extra[0], extra[1]]);
+        }
+    }
+}
+
+#[test]
+fn batches_longer_than_the_lane_limit_split_in_sample_order() {
+    // One tile's pass of 16x16 pixels x 8 spp is 2048 samples: two batches.
+    const { assert!(16 * 16 * 8 > MAX_BATCH_LANES) };
+    for accel in backends() {
+        let overrides = [
+            ("accel", accel),
+            ("resolution", "20x18"),
+            ("spp", "16"),
+            ("pass_spp", "8"),
+            ("sampler", "qmc"),
+        ];
+        assert_drivers_agree("scenes/cornell.toml", &overrides);
+    }
+}
+
+#[test]
+fn the_comparison_sees_a_change_of_one_sample() {
+    // Negative control: another seed changes the film, so equal films mean
+    // equal samples.
+    let (a, _) = render("scenes/cornell.toml", &[("accel", "bvh")], &Batched);
+    let (b, _) = render(
+        "scenes/cornell.toml",
+        &[("accel", "bvh"), ("seed", "4")],
+        &Batched,
+    );
+    assert_ne!(a, b);
+}
+
+#[test]
+fn the_path_tracer_batches_with_embree_only() {
+    for accel in backends() {
+        let (_, built) = ember::render::prepare_scene(
+            &crate_path("scenes/cornell.toml"),
+            &[("accel".to_string(), accel.to_string())],
+            &mut ember::scene::Warnings::new(),
+        )
+        .expect("scene");
+        assert_eq!(
+            PathTracer.batches(built.as_ref()),
+            accel == "embree",
+            "{accel}"
+        );
+    }
+}
