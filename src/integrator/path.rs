@@ -356,7 +356,7 @@ impl Integrator for PathTracer {
         accel.backend() == crate::accel::Backend::Embree
     }
 
-    /// The batched driver ([`super::wavefront`]).
+    /// The batched driver (`src/integrator/wavefront.rs`).
     fn li_batch(&self, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
         super::wavefront::li_batch(batch, cx);
     }

@@ -12,16 +12,24 @@
 //!    shadow tests (lane, contribution, ray) and drops the paths that end;
 //! 3. the queued shadow rays through [`Accel::occluded_batch`] (coherent in
 //!    the first round: from nearby points toward the lights), each visible
-//!    contribution added to its path's
-//!    [`PathState::nee`] in queue order — per path, the order of its light
-//!    samples, as the scalar driver adds them;
+//!    contribution added to its path's [`PathState::nee`] in queue order —
+//!    per path, the order of its light samples, as the scalar driver adds
+//!    them;
 //! 4. [`PathState::finish_vertex`], dropping the paths that end (compaction:
 //!    the live list keeps lane order).
 //!
-//! Every path draws from its own lane's sampler and runs the estimator's
-//! arithmetic in the scalar driver's order, so each lane's value is
-//! bit-identical to `li` (`tests/render_batches.rs`). The buffers live per
-//! thread and are reused by every batch.
+//! [`Accel::intersect_batch`]: crate::accel::Accel::intersect_batch
+//! [`Accel::occluded_batch`]: crate::accel::Accel::occluded_batch
+//!
+//! Every path draws from its own lane's sampler (the copy the render loop
+//! made at its camera ray: for every sampler kind cheaper than
+//! re-positioning one sampler per lane and vertex, `docs/benchmarks.md`)
+//! and runs the estimator's arithmetic in the scalar driver's order, so
+//! each lane's value is bit-identical to `li` whenever the batch queries
+//! answer as the single-ray ones do (`tests/render_batches.rs`; Embree's
+//! packet and single-ray kernels may name different triangles of an exact
+//! tie on a shared edge, at the same `t`). The buffers live per thread and
+//! are reused by every batch.
 
 use std::cell::RefCell;
 
