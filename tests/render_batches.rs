@@ -15,27 +15,31 @@ use ember::integrator::{
 use ember::render::{MAX_BATCH_LANES, RenderStats};
 use render_support::{crate_path, render_file};
 
-/// The path tracer with its scalar driver only: the render loop calls
-/// `li` per sample.
-struct Scalar;
-
-impl Integrator for Scalar {
-    fn name(&self) -> &'static str {
-        "path (scalar)"
-    }
-
-    fn li(&self, ray: &Ray, cx: &mut TraceContext<'_>) -> LiSample {
-        PathTracer.li(ray, cx)
-    }
+/// The path tracer with one of its drivers forced: `batched` false, the
+/// render loop calls `li` per sample; true, `li_batch` on every backend
+/// (the render loop uses it with Embree only). `nudge` alters the first
+/// lane of every batch, for the negative control.
+struct Driver {
+    batched: bool,
+    nudge: bool,
 }
 
-/// The path tracer with its batched driver on every backend (the render
-/// loop uses it with Embree only).
-struct Batched;
+const SCALAR: Driver = Driver {
+    batched: false,
+    nudge: false,
+};
+const BATCHED: Driver = Driver {
+    batched: true,
+    nudge: false,
+};
 
-impl Integrator for Batched {
+impl Integrator for Driver {
     fn name(&self) -> &'static str {
-        "path (batched)"
+        if self.batched {
+            "path (batched)"
+        } else {
+            "path (scalar)"
+        }
     }
 
     fn li(&self, ray: &Ray, cx: &mut TraceContext<'_>) -> LiSample {
@@ -43,11 +47,16 @@ impl Integrator for Batched {
     }
 
     fn batches(&self, _accel: &dyn Accel) -> bool {
-        true
+        self.batched
     }
 
     fn li_batch(&self, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
         PathTracer.li_batch(batch, cx);
+        if self.nudge {
+            if let Some(first) = batch.results.first_mut() {
+                first.l += ember::color::Rgb::gray(1e-3);
+            }
+        }
     }
 }
 
@@ -108,8 +117,8 @@ fn backends() -> Vec<&'static str> {
 /// Renders `scene` with both drivers and asserts identical films and ray
 /// counts; returns the film's bits.
 fn assert_drivers_agree(scene: &str, overrides: &[(&str, &str)]) -> Vec<u32> {
-    let (scalar, scalar_stats) = render(scene, overrides, &Scalar);
-    let (batched, batched_stats) = render(scene, overrides, &Batched);
+    let (scalar, scalar_stats) = render(scene, overrides, &SCALAR);
+    let (batched, batched_stats) = render(scene, overrides, &BATCHED);
     let differing = scalar.iter().zip(&batched).filter(|(a, b)| a != b).count();
     assert_eq!(
         (scalar.len(), differing),
@@ -167,14 +176,29 @@ fn batches_longer_than_the_lane_limit_split_in_sample_order() {
 }
 
 #[test]
-fn the_comparison_sees_a_change_of_one_sample() {
+fn the_comparison_sees_a_change_of_one_sample_per_batch() {
+    // Negative control: a batched driver whose first lane of each batch is
+    // off by 1e-3 gives a different film than the scalar driver.
+    let overrides = [("accel", "bvh"), ("resolution", "32x32")];
+    let (scalar, _) = render("scenes/cornell.toml", &overrides, &SCALAR);
+    let nudged = Driver {
+        batched: true,
+        nudge: true,
+    };
+    let (batched, _) = render("scenes/cornell.toml", &overrides, &nudged);
+    let differing = scalar.iter().zip(&batched).filter(|(a, b)| a != b).count();
+    assert!(differing > 0, "a changed sample went unseen");
+}
+
+#[test]
+fn another_seed_changes_the_film() {
     // Negative control: another seed changes the film, so equal films mean
     // equal samples.
-    let (a, _) = render("scenes/cornell.toml", &[("accel", "bvh")], &Batched);
+    let (a, _) = render("scenes/cornell.toml", &[("accel", "bvh")], &BATCHED);
     let (b, _) = render(
         "scenes/cornell.toml",
         &[("accel", "bvh"), ("seed", "4")],
-        &Batched,
+        &BATCHED,
     );
     assert_ne!(a, b);
 }

@@ -36,7 +36,7 @@ use std::cell::RefCell;
 use super::estimate::ShadowTest;
 use super::path::{PathParams, PathState};
 use super::{BatchContext, CameraBatch, RayKind};
-use crate::accel::{Coherence, Hit, surface_hit};
+use crate::accel::{Coherence, Hit};
 use crate::geometry::Ray;
 
 /// The per-thread working set of the driver (about 400 bytes per lane
@@ -97,9 +97,7 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
             let lane = b.live[k];
             let i = lane as usize;
             let (ray, hit) = (&b.rays[k], &b.hits[k]);
-            let it = hit
-                .is_hit()
-                .then(|| scene.interaction(ray, &surface_hit(&scene.geometry, ray, hit)));
+            let it = hit.is_hit().then(|| scene.hit_interaction(ray, hit));
             let mut tcx = cx.sample(&mut batch.samplers[i], batch.pixels[i]);
             let tests = &mut b.tests;
             let pending = b.paths[i].shade(it.as_ref(), &mut tcx, &params, |_, _, test| {

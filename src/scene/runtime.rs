@@ -55,7 +55,7 @@ use super::camera::Camera;
 use super::desc::SceneDesc;
 use super::material::Material;
 use super::obj::ObjAttribute;
-use crate::accel::{Accel, PreparedGeometry, PreparedShape, SurfaceHit, surface_hit};
+use crate::accel::{Accel, Hit, PreparedGeometry, PreparedShape, SurfaceHit, surface_hit};
 use crate::bxdf::{Bsdf, Bxdf, LocalBsdf};
 use crate::color::Rgb;
 use crate::geometry::spawn::{
@@ -217,8 +217,15 @@ impl Scene {
         // backend's narrower stores, which cannot be forwarded from the
         // store buffer and waited for them to reach the cache.
         let hit = accel.intersect(ray);
-        let hit = hit.as_ref()?;
-        Some(self.interaction(ray, &surface_hit(&self.geometry, ray, hit)))
+        Some(self.hit_interaction(ray, hit.as_ref()?))
+    }
+
+    /// The interaction at the backend hit `hit` of `ray` (its attributes
+    /// recomputed from the primitive, [`surface_hit`]): what
+    /// [`Scene::intersect`] returns, for a hit that came from a batch query.
+    #[inline]
+    pub fn hit_interaction(&self, ray: &Ray, hit: &Hit) -> Interaction {
+        self.interaction(ray, &surface_hit(&self.geometry, ray, hit))
     }
 
     /// The interaction at `hit` of `ray`.

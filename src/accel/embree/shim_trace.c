@@ -64,7 +64,7 @@ static inline void query_args_init(query_args *q, uint32_t flags) {
  */
 static inline void load_ray(struct RTCRay *r, const ember_rtc_ray *in,
                             uint32_t mask) {
-#if EMBER_HAVE_MXCSR
+#if EMBER_HAVE_MXCSR /* x86: <xmmintrin.h> is included (shim_internal.h) */
     /* volatile: keeps the compiler from merging the four reads into one
      * 16-byte load. */
     const volatile ember_rtc_ray *v = in;
