@@ -24,6 +24,10 @@ fn options(a: &str, b: &str) -> CompareOptions {
             // the path tracer's heavy-tailed samples (16 passes of 1 spp)
             // break it, so this backend test keeps the direct integrator.
             ("integrator".into(), "simple".into()),
+            // The tail check needs an unbiased variance: independent passes
+            // (the default `qmc` is one sequence; its variance is
+            // conservative).
+            ("sampler".into(), "independent".into()),
         ],
         a: parse_pairs(a).unwrap(),
         b: parse_pairs(b).unwrap(),

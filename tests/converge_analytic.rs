@@ -28,6 +28,9 @@ fn reported_rmse_matches_the_closed_form_computed_independently() {
         settings: vec![
             ("threads".into(), "2".into()),
             ("accel".into(), "bvh".into()),
+            // Independent passes: an unbiased variance (the default `qmc`
+            // is one sequence per pixel, its variance is conservative).
+            ("sampler".into(), "qmc-passes".into()),
         ],
         reference: ReferenceChoice::File {
             path: refs.join("analytic.exr"),

@@ -170,6 +170,11 @@ fn pixels_passes_and_dimensions_are_decorrelated() {
     ];
     for (name, mut s) in samplers(16, 77) {
         for (what, other) in neighbours {
+            // `qmc`'s passes are one sequence: sample i + 16 completes the
+            // strata of sample i (tests/sampler_uniformity.rs), by design.
+            if name == "qmc" && what == "next pass" {
+                continue;
+            }
             let (x, y) = paired_values(&mut s, other);
             let r = correlation(&x, &y);
             let bound = 5.0 / (x.len() as f64).sqrt();

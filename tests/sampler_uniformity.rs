@@ -151,7 +151,12 @@ fn negative_control_the_2d_check_rejects_correlated_pairs() {
 /// drawn by `next_1d` (or as one coordinate of `next_2d` when `pair`).
 fn pass_values(s: &mut Sampler, pass: u64, d: u32, pair: Option<usize>) -> Vec<f32> {
     let n = u64::from(s.samples_per_pass());
-    (pass * n..(pass + 1) * n)
+    values(s, pass * n..(pass + 1) * n, d, pair)
+}
+
+/// The values of dimension `d` of the samples `indices` of a pixel.
+fn values(s: &mut Sampler, indices: std::ops::Range<u64>, d: u32, pair: Option<usize>) -> Vec<f32> {
+    indices
         .map(|i| {
             s.start_pixel_sample(UVec2::new(3, 5), i);
             s.set_dimension(d);
@@ -242,6 +247,36 @@ fn strata_are_filled_exactly_once_per_pass() {
         let mut h9 = all(9).swap_remove(5).1;
         assert!(one_per_interval(&pass_values(&mut h9, pass, 1, None), 9));
     }
+}
+
+/// The values of dimension `d` of the first `count` samples of a pixel.
+fn first_values(s: &mut Sampler, count: u64, d: u32, pair: Option<usize>) -> Vec<f32> {
+    values(s, 0..count, d, pair)
+}
+
+#[test]
+fn qmc_passes_together_are_one_net() {
+    // 16 passes of 4 samples: the 64 samples of a pixel stratify every
+    // dimension (padding blocks included) into 64 intervals and the film
+    // position is a (0, 6, 2)-net, as one 64-point pass would; so are the
+    // first 32 (8 passes) into 32.
+    for (count, m) in [(64u64, 6u32), (32, 5)] {
+        let mut qmc = samplers(4, 99).swap_remove(3).1;
+        for d in [2, 3, 17, 31, 40, 70] {
+            let v = first_values(&mut qmc, count, d, None);
+            assert!(one_per_interval(&v, count as u32), "qmc dimension {d}");
+        }
+        let x = first_values(&mut qmc, count, 0, Some(0));
+        let y = first_values(&mut qmc, count, 0, Some(1));
+        assert!(is_zero_net(&x, &y, m));
+    }
+    // Negative control: `qmc-passes` (independent passes) does not.
+    let mut replicates = samplers(4, 99).swap_remove(6).1;
+    let broken = [2, 3, 17, 31, 40, 70]
+        .iter()
+        .filter(|&&d| !one_per_interval(&first_values(&mut replicates, 64, d, None), 64))
+        .count();
+    assert_eq!(broken, 6, "independent passes stratified across passes");
 }
 
 #[test]

@@ -84,6 +84,12 @@ pub struct Side {
     pub seed: u64,
     /// The accelerator.
     pub accelerator: String,
+    /// The sampler.
+    pub sampler: String,
+    /// Whether the sampler's passes are one sequence (`qmc`): its variance
+    /// across passes overestimates the error, so the z-scores are too small
+    /// and the test is conservative.
+    pub conservative_variance: bool,
     /// Accelerator build time, seconds.
     pub build_s: f64,
     /// Render wall time, seconds.
@@ -149,6 +155,8 @@ fn side(label: String, prepared: &Prepared, r: &Rendered) -> Side {
         label,
         seed: r.settings.seed,
         accelerator: prepared.backend(),
+        sampler: r.settings.sampler.name().to_string(),
+        conservative_variance: r.settings.sampler.spans_passes(),
         build_s: prepared.build_time.as_secs_f64(),
         wall_s: wall,
         spp: r.stats.spp,
@@ -344,6 +352,14 @@ impl Comparison {
             )
         };
         let mut out = side("A", &self.a) + &side("B", &self.b);
+        for s in [&self.a, &self.b] {
+            if s.conservative_variance {
+                out += &format!(
+                    "note: {} uses sampler {}, whose passes are one sequence: its variance overestimates the error, so |z| is too small and the test conservative (an exact test: --set sampler=qmc-passes or independent)\n",
+                    s.label, s.sampler
+                );
+            }
+        }
         out += &format!(
             "values compared: {}\nZ (R, G, B): {:+.2} {:+.2} {:+.2} (limit ±{})\n",
             self.values, self.z[0], self.z[1], self.z[2], self.rule.z_limit

@@ -51,7 +51,7 @@ pub struct RenderArgs {
     /// Integrator: path (default), direct, simple, albedo, normal, depth, ao.
     #[arg(long)]
     pub integrator: Option<String>,
-    /// Sampler: independent, stratified, lhs, qmc, halton.
+    /// Sampler: independent, stratified, lhs, qmc, halton, qmc-passes.
     #[arg(long)]
     pub sampler: Option<String>,
     /// Write the PNG preview here (default: beside the EXR).

@@ -225,6 +225,14 @@ impl Schedule {
                 first_index: self.passes * u64::from(*pass_spp),
             }),
             Mode::Budget(budget) => match budget.next_pass(elapsed, remaining) {
+                // A sequence sampler continues its sequence whatever the
+                // pass size; the others build each pass's point set for its
+                // own size, so each pass gets its own seed.
+                Some(spp) if self.kind.spans_passes() => Some(PlannedPass {
+                    spp,
+                    sampler: Sampler::new(self.kind, spp, self.seed)?,
+                    first_index: self.done_spp,
+                }),
                 Some(spp) => Some(PlannedPass {
                     spp,
                     sampler: Sampler::new(self.kind, spp, mix64(self.seed ^ mix64(self.passes)))?,
@@ -332,5 +340,38 @@ mod tests {
         }
         assert_eq!(firsts, [0, 4, 8]);
         assert!(schedule.spp_reached());
+    }
+
+    /// The (first index, seed, spp) of the passes of a 0.5-s budget of
+    /// `sampler`, each pass costing 10 ms per spp.
+    fn budgeted_passes(sampler: &str) -> Vec<(u64, u64, u32)> {
+        let mut s = Settings::default();
+        s.set("sampler", sampler).unwrap();
+        s.set("time_limit", "0.5").unwrap();
+        let mut schedule = Schedule::new(&s).unwrap();
+        let mut passes = Vec::new();
+        let mut elapsed = 0.0;
+        while let Some(p) = schedule.next(elapsed).unwrap() {
+            passes.push((p.first_index, p.sampler.seed(), p.spp));
+            elapsed += 0.01 * f64::from(p.spp);
+            schedule.record(p.spp, 0.01 * f64::from(p.spp), 0.0);
+        }
+        passes
+    }
+
+    #[test]
+    fn budgeted_passes_continue_a_sequence_sampler_and_reseed_the_others() {
+        // qmc: one seed, each pass starting where the last ended.
+        let qmc = budgeted_passes("qmc");
+        assert!(qmc.len() >= 3, "{qmc:?}");
+        let mut done = 0;
+        for &(first, seed, spp) in &qmc {
+            assert_eq!((first, seed), (done, qmc[0].1), "{qmc:?}");
+            done += u64::from(spp);
+        }
+        // Per-pass point sets: a fresh seed per pass, indices from 0.
+        let stratified = budgeted_passes("stratified");
+        assert!(stratified.iter().all(|&(first, _, _)| first == 0));
+        assert!(stratified.windows(2).all(|w| w[1].1 != w[0].1));
     }
 }

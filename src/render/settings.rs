@@ -35,7 +35,7 @@ pub const SETTING_KEYS: &[(&str, &str)] = &[
     ("seed", "random seed (default 0)"),
     (
         "sampler",
-        "independent, stratified, lhs, qmc or halton (default qmc)",
+        "independent, stratified, lhs, qmc, halton or qmc-passes (default qmc)",
     ),
     (
         "integrator",

@@ -16,17 +16,17 @@
 //! is cloned per thread or per tile. Two renders with the same seed are
 //! bit-identical for any thread count.
 //!
-//! # Passes and the independence guarantee
+//! # Passes, sequences and the independence guarantee
 //!
 //! A sampler is built for a fixed `samples_per_pass` N. The sample index `i`
 //! is global per pixel; sample `i` is sample `j = i mod N` of pass
-//! `k = ⌊i / N⌋`. Stratified, Latin hypercube and QMC samplers build one
-//! N-point set per (pixel, pass) — strata, permutations and scrambles are
-//! drawn from a hash of (seed, pixel, pass) — so:
+//! `k = ⌊i / N⌋`. Stratified, Latin hypercube, Halton and `qmc-passes`
+//! samplers build one N-point set per (pixel, pass) — strata, permutations
+//! and scrambles are drawn from a hash of (seed, pixel, pass) — so:
 //!
 //! - within a pass, the N samples of a pixel are *jointly* stratified (that is
 //!   where the variance reduction comes from, and why N should be a perfect
-//!   square for `stratified` and a power of two for `qmc`);
+//!   square for `stratified` and a power of two for Sobol');
 //! - different passes of a pixel, and different pixels, are independent
 //!   replicates: the same distribution, randomized by unrelated hash keys. The
 //!   mean of one pass is an unbiased estimate, and K pass means are K
@@ -35,9 +35,23 @@
 //!   across passes is an unbiased estimate of the variance of a pass mean.
 //!   The independent sampler meets the same guarantee trivially.
 //!
-//! Beyond one pass the error of a pixel decreases as `K^-1/2` (independent
-//! passes); the higher-order convergence of stratified and QMC sampling is a
-//! function of N. See `src/sampler/README.md` and `docs/sampling.md`.
+//! Beyond one pass the error of such a pixel decreases as `K^-1/2`; the
+//! higher-order convergence of stratified and QMC sampling is a function of N.
+//!
+//! `qmc` instead makes all samples of a pixel one Owen-scrambled Sobol'
+//! sequence ([`SobolScope::Sequence`]): pass k is points `kN … kN + N − 1`,
+//! every pass of a power-of-two N is a scrambled net, and so are the first
+//! `2^m` samples however they are split into passes — a render converges
+//! with its total spp, not with N (measured on the Cornell box at 64 spp in
+//! 16 passes of 4: RMSE 0.0106 against 0.0179 with independent passes;
+//! `docs/sampling.md`). Each pass mean is still unbiased, but pass means are
+//! negatively correlated, so the film's variance across passes
+//! overestimates the variance of the image: a conservative error bar.
+//! [`SamplerKind::spans_passes`] tells the renderer a pass of such a sampler
+//! is defined by its first index alone (time-budgeted passes of any size
+//! continue the sequence).
+//!
+//! See `src/sampler/README.md` and `docs/sampling.md`.
 //!
 //! # Dimension allocation (the contract integrators follow)
 //!
@@ -92,7 +106,7 @@ pub use halton::HaltonSampler;
 pub use hash::ONE_MINUS_EPSILON;
 pub use independent::IndependentSampler;
 pub use latin_hypercube::LatinHypercubeSampler;
-pub use sobol::{SOBOL_DIMENSIONS, SobolLayout, SobolSampler, sobol_u32};
+pub use sobol::{SOBOL_DIMENSIONS, SobolLayout, SobolSampler, SobolScope, sobol_u32};
 pub use stratified::StratifiedSampler;
 
 use crate::Error;
@@ -116,6 +130,11 @@ pub enum SamplerKind {
     /// `halton`: Halton with random digit permutations, the QMC alternative
     /// `qmc` was measured against.
     Halton,
+    /// `qmc-passes`: the Sobol' points of `qmc`, but every pass its own
+    /// scrambled N-point set, so passes are independent replicates (an
+    /// unbiased per-pixel variance estimate) and beyond one pass the error
+    /// falls only as `K^-1/2`.
+    QmcPasses,
 }
 
 impl SamplerKind {
@@ -136,7 +155,16 @@ impl SamplerKind {
             SamplerKind::LatinHypercube => "lhs",
             SamplerKind::Qmc => "qmc",
             SamplerKind::Halton => "halton",
+            SamplerKind::QmcPasses => "qmc-passes",
         }
+    }
+
+    /// Whether the samples of all passes of a pixel form one point set
+    /// (a scrambled sequence): then a pass is defined by its first global
+    /// sample index alone, and pass means are not independent (see the
+    /// module documentation).
+    pub fn spans_passes(self) -> bool {
+        self == SamplerKind::Qmc
     }
 }
 
@@ -156,12 +184,13 @@ impl FromStr for SamplerKind {
             SamplerKind::LatinHypercube,
             SamplerKind::Qmc,
             SamplerKind::Halton,
+            SamplerKind::QmcPasses,
         ]
         .into_iter()
         .find(|k| k.name() == s)
         .ok_or_else(|| {
             Error::Invalid(format!(
-                "unknown sampler \"{s}\": expected one of independent, stratified, lhs, qmc, halton"
+                "unknown sampler \"{s}\": expected one of independent, stratified, lhs, qmc, halton, qmc-passes"
             ))
         })
     }
@@ -214,8 +243,13 @@ impl Sampler {
             SamplerKind::LatinHypercube => {
                 Sampler::LatinHypercube(LatinHypercubeSampler::new(n, seed))
             }
-            SamplerKind::Qmc => Sampler::Sobol(SobolSampler::new(n, seed, SobolLayout::Global)),
+            SamplerKind::Qmc => {
+                Sampler::Sobol(SobolSampler::sequence(n, seed, SobolLayout::Global))
+            }
             SamplerKind::Halton => Sampler::Halton(HaltonSampler::new(n, seed)),
+            SamplerKind::QmcPasses => {
+                Sampler::Sobol(SobolSampler::new(n, seed, SobolLayout::Global))
+            }
         })
     }
 
@@ -337,6 +371,10 @@ fn point_set_next_2d<S: PointSetSampler>(s: &mut S) -> Vec2 {
     s.next_2d()
 }
 
+/// Tags the key of a pixel's sequence ([`PassCursor::start_sequence`]) so
+/// it never equals a pass key (`hash2(pixel key, pass)`).
+const SEQUENCE_TAG: u64 = 0x7365_7175_656e_6365;
+
 /// Where a sampler is: pixel, sample, pass and dimension, plus the keys and
 /// values every sampler computes once per sample.
 #[derive(Clone, Debug)]
@@ -349,9 +387,12 @@ pub(crate) struct PassCursor {
     pub pixel: UVec2,
     /// Global sample index within the pixel.
     pub sample_index: u64,
-    /// Hash of (seed, pixel, pass): the key of this pass's point set.
+    /// Hash of (seed, pixel, pass): the key of this pass's point set (of
+    /// the pixel's sequence, after [`PassCursor::start_sequence`]).
     pub pass_key: u64,
-    /// Index of the sample within its pass, `sample_index mod N`.
+    /// Index of the sample within its pass, `sample_index mod N` (within
+    /// the pixel's sequence, `sample_index mod 2^32`, after
+    /// [`PassCursor::start_sequence`]).
     pub index_in_pass: u32,
     /// Next dimension to draw.
     pub dimension: u32,
@@ -381,6 +422,20 @@ impl PassCursor {
         let pass = sample_index / n;
         self.index_in_pass = (sample_index % n) as u32;
         self.pass_key = hash::hash2(hash::pixel_key(self.seed, pixel.x, pixel.y), pass);
+    }
+
+    /// Moves to a sample of a sampler whose passes are consecutive pieces
+    /// of one point sequence per pixel: the key is the pixel's (one per
+    /// 2^32 samples, so a longer render continues with a fresh sequence
+    /// instead of repeating one) and the index is the global sample index.
+    #[inline]
+    pub fn start_sequence(&mut self, pixel: UVec2, sample_index: u64) {
+        self.start_position(pixel, sample_index);
+        self.index_in_pass = sample_index as u32;
+        self.pass_key = hash::hash2(
+            hash::pixel_key(self.seed, pixel.x, pixel.y),
+            (sample_index >> 32) ^ SEQUENCE_TAG,
+        );
     }
 
     /// Moves to a sample without deriving its pass (`pass_key` and

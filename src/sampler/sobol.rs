@@ -204,6 +204,27 @@ pub enum SobolLayout {
     Global,
 }
 
+/// Which samples of a pixel form one scrambled point set.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SobolScope {
+    /// Every pass of N samples is its own scrambled N-point set (keys per
+    /// pixel and pass): passes are independent replicates, so the spread of
+    /// K pass means estimates the variance without bias, but beyond one
+    /// pass the error falls only as `K^-1/2`.
+    Passes,
+    /// All samples of a pixel are one scrambled Sobol' sequence (keys per
+    /// pixel): pass k of N samples is points `kN … kN + N − 1`. With N a
+    /// power of two every pass, and the first `2^m` samples whatever the
+    /// pass size, are scrambled (t, m, s)-nets — the Sobol' points are a
+    /// (t, s)-sequence in base 2 (Niederreiter 1987), and padding blocks
+    /// shuffle indices by a nested uniform scramble of the index, which
+    /// maps aligned blocks of `2^m` indices onto aligned blocks (Burley
+    /// 2020, §4) — so a render of `2^m` spp converges like one `2^m`-point
+    /// set however it is split into passes. Pass means are then negatively
+    /// correlated, and their spread overestimates the variance of the image.
+    Sequence,
+}
+
 /// Domain-separation tags for the hash keys of one draw.
 const TAG_SHUFFLE: u64 = 0x736f_626f_6c5f_7368;
 const TAG_SCRAMBLE: u64 = 0x736f_626f_6c5f_7363;
@@ -274,6 +295,7 @@ fn scramble_word_untabulated(d: u32) -> u64 {
 pub struct SobolSampler {
     cursor: PassCursor,
     layout: SobolLayout,
+    scope: SobolScope,
     /// The global layout's padding block (≥ 1) whose shuffled point index
     /// `padding_index` holds for the current sample; 0 = none yet. The 32
     /// dimensions of a block share that index, so it is computed once per
@@ -285,11 +307,28 @@ pub struct SobolSampler {
 
 impl SobolSampler {
     /// A Sobol' sampler for passes of `samples_per_pass` samples (best when
-    /// a power of two).
+    /// a power of two), each pass its own point set ([`SobolScope::Passes`]).
     pub fn new(samples_per_pass: u32, seed: u64, layout: SobolLayout) -> SobolSampler {
+        SobolSampler::with_scope(samples_per_pass, seed, layout, SobolScope::Passes)
+    }
+
+    /// A Sobol' sampler whose passes of `samples_per_pass` samples are
+    /// consecutive pieces of one sequence per pixel ([`SobolScope::Sequence`]).
+    pub fn sequence(samples_per_pass: u32, seed: u64, layout: SobolLayout) -> SobolSampler {
+        SobolSampler::with_scope(samples_per_pass, seed, layout, SobolScope::Sequence)
+    }
+
+    /// A Sobol' sampler of the given layout and scope.
+    pub fn with_scope(
+        samples_per_pass: u32,
+        seed: u64,
+        layout: SobolLayout,
+        scope: SobolScope,
+    ) -> SobolSampler {
         SobolSampler {
             cursor: PassCursor::new(samples_per_pass, seed),
             layout,
+            scope,
             padding_block: 0,
             padding_index: 0,
         }
@@ -300,15 +339,23 @@ impl SobolSampler {
         self.layout
     }
 
-    /// The point index of the current sample for the draw keyed by `key`.
+    /// Which samples form one point set.
+    pub fn scope(&self) -> SobolScope {
+        self.scope
+    }
+
+    /// The point index of the current sample for the draw keyed by `key`:
+    /// a random permutation of the pass's N indices, or (sequence) a
+    /// nested uniform scramble of the sequence index, which keeps every
+    /// aligned block of `2^m` indices an aligned block.
     #[inline]
     fn shuffled_index(&self, key: u64) -> u32 {
         let c = &self.cursor;
-        permutation_element(
-            c.index_in_pass,
-            c.samples_per_pass,
-            hash2_prehashed(key, TAG_SHUFFLE_HASH),
-        )
+        let key = hash2_prehashed(key, TAG_SHUFFLE_HASH);
+        match self.scope {
+            SobolScope::Passes => permutation_element(c.index_in_pass, c.samples_per_pass, key),
+            SobolScope::Sequence => owen_scramble_reversed(c.index_in_pass.reverse_bits(), key),
+        }
     }
 
     /// Sobol' coordinate `sobol_dim` of point `index`, scrambled by the key
@@ -409,7 +456,10 @@ impl PointSetSampler for SobolSampler {
 
     #[inline]
     fn start(&mut self, pixel: glam::UVec2, sample_index: u64) {
-        self.cursor.start(pixel, sample_index);
+        match self.scope {
+            SobolScope::Passes => self.cursor.start(pixel, sample_index),
+            SobolScope::Sequence => self.cursor.start_sequence(pixel, sample_index),
+        }
         self.padding_block = 0;
         self.cursor.pixel_2d = self.value_2d(0);
     }

@@ -23,6 +23,7 @@ pub fn samplers(n: u32, seed: u64) -> Vec<(&'static str, Sampler)> {
             Sampler::Sobol(SobolSampler::new(n, seed, SobolLayout::PaddedPairs)),
         ),
         ("halton", kind(SamplerKind::Halton)),
+        ("qmc-passes", kind(SamplerKind::QmcPasses)),
     ]
 }
 
