@@ -44,19 +44,26 @@ impl Rgb {
         [self.r, self.g, self.b]
     }
 
-    /// Whether every channel is exactly zero.
+    /// Whether every channel is exactly zero. The three comparisons are
+    /// combined without short-circuiting: no branch per channel.
+    #[inline]
     pub fn is_black(self) -> bool {
-        self.r == 0.0 && self.g == 0.0 && self.b == 0.0
+        (self.r == 0.0) & (self.g == 0.0) & (self.b == 0.0)
     }
 
-    /// Whether every channel is finite.
+    /// Whether every channel is finite: `c · 0` is ±0 for a finite `c` and
+    /// NaN for ±∞ or NaN, so the sum of the three products is zero exactly
+    /// when all three are finite (five float operations and one compare
+    /// instead of a bit test per channel, for any FTZ/DAZ mode).
+    #[inline]
     pub fn is_finite(self) -> bool {
-        self.r.is_finite() && self.g.is_finite() && self.b.is_finite()
+        self.r * 0.0 + self.g * 0.0 + self.b * 0.0 == 0.0
     }
 
-    /// Whether any channel is negative.
+    /// Whether any channel is negative (no branch per channel).
+    #[inline]
     pub fn has_negative(self) -> bool {
-        self.r < 0.0 || self.g < 0.0 || self.b < 0.0
+        (self.r < 0.0) | (self.g < 0.0) | (self.b < 0.0)
     }
 
     /// The largest channel.
@@ -201,5 +208,33 @@ mod tests {
         assert_eq!(a.max_channel(), 3.0);
         assert!((Rgb::WHITE.luminance() - 1.0).abs() < 1e-6);
         assert!(!Rgb::new(f32::NAN, 0.0, 0.0).is_finite());
+    }
+
+    #[test]
+    fn predicates_agree_with_the_per_channel_definitions() {
+        let values = [
+            0.0,
+            -0.0,
+            1.0,
+            -2.5,
+            f32::MIN_POSITIVE,
+            -f32::MIN_POSITIVE / 4.0,
+            f32::MAX,
+            f32::MIN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ];
+        for &r in &values {
+            for &g in &values {
+                for &b in &values {
+                    let c = Rgb::new(r, g, b);
+                    let all = [r, g, b];
+                    assert_eq!(c.is_finite(), all.iter().all(|v| v.is_finite()), "{c:?}");
+                    assert_eq!(c.is_black(), all.iter().all(|&v| v == 0.0), "{c:?}");
+                    assert_eq!(c.has_negative(), all.iter().any(|&v| v < 0.0), "{c:?}");
+                }
+            }
+        }
     }
 }

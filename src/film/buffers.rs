@@ -52,6 +52,8 @@ fn is_valid_radiance(l: Rgb) -> bool {
 #[derive(Clone, Debug)]
 pub struct TileBuffer {
     pub(super) filter: Filter,
+    /// [`Filter::is_unit_box`], read once per sample.
+    pub(super) unit_box: bool,
     /// Pixels of the window this tile's samples can reach.
     pub(super) reach: PixelRect,
     pub(super) sums: Vec<WeightedSum>,
@@ -66,6 +68,10 @@ impl TileBuffer {
     /// Adds camera sample `l` taken at film position `s` (raster
     /// coordinates of the full image). Returns false, and counts it, if
     /// `l` has a NaN, infinite or negative channel.
+    ///
+    /// The unit box's sample inside the tile's reach (every sample of a
+    /// box-filtered render) is added here, inline; every other goes
+    /// through [`TileBuffer::add_filtered`].
     #[inline]
     pub fn add_sample(&mut self, s: Vec2, l: Rgb) -> bool {
         if !is_valid_radiance(l) {
@@ -73,20 +79,32 @@ impl TileBuffer {
             return false;
         }
         let (px, py) = (floor_i64(f64::from(s.x)), floor_i64(f64::from(s.y)));
-        if self.reach.contains(px, py) {
+        if self.unit_box && self.reach.contains(px, py) {
+            // The only pixel, weight 1: the sums of the general path,
+            // without evaluating the filter.
             let i =
                 (py - self.reach.y0) as usize * self.reach.width() + (px - self.reach.x0) as usize;
             let p = &mut self.sums[i];
             p.count += 1;
-            if self.filter.is_unit_box() {
-                // The only pixel, weight 1: the sums of the general path
-                // below, without evaluating the filter.
-                for c in 0..3 {
-                    p.fl[c] += f64::from(l[c]);
-                }
-                p.f += 1.0;
-                return true;
+            for c in 0..3 {
+                p.fl[c] += f64::from(l[c]);
             }
+            p.f += 1.0;
+            return true;
+        }
+        self.add_filtered(s, l, px, py);
+        true
+    }
+
+    /// [`TileBuffer::add_sample`] of a valid `l` in pixel `(px, py)` with
+    /// the filter evaluated over its support. Out of line, so that the
+    /// unit box's path stays small where it is inlined.
+    #[inline(never)]
+    fn add_filtered(&mut self, s: Vec2, l: Rgb, px: i64, py: i64) {
+        if self.reach.contains(px, py) {
+            let i =
+                (py - self.reach.y0) as usize * self.reach.width() + (px - self.reach.x0) as usize;
+            self.sums[i].count += 1;
         }
         let (xs, ys) = (self.filter.pixel_range(s.x), self.filter.pixel_range(s.y));
         for y in ys {
@@ -108,7 +126,6 @@ impl TileBuffer {
                 p.f += w;
             }
         }
-        true
     }
 
     /// Records the AOVs of a camera sample at film position `s` (averaged
@@ -176,18 +193,21 @@ impl PassBuffer {
     /// Adds a tile's sums and then its splats, in that order. Call in a
     /// fixed tile order for thread-independent results.
     pub fn merge_tile(&mut self, tile: TileBuffer) {
-        let w = self.window.width();
-        let r = tile.reach;
-        for y in r.y0..r.y1 {
-            for x in r.x0..r.x1 {
-                let t = &tile.sums[(y - r.y0) as usize * r.width() + (x - r.x0) as usize];
-                let p = &mut self.sums
-                    [(y - self.window.y0) as usize * w + (x - self.window.x0) as usize];
-                for c in 0..3 {
-                    p.fl[c] += t.fl[c];
+        let (w, r) = (self.window.width(), tile.reach);
+        let rw = r.width();
+        if rw > 0 {
+            // Row by row: the tile's row and the pass's are slices of one
+            // length, so the pixel loop has no index to check.
+            for (row, src) in tile.sums.chunks_exact(rw).enumerate() {
+                let y = r.y0 + row as i64;
+                let start = (y - self.window.y0) as usize * w + (r.x0 - self.window.x0) as usize;
+                for (p, t) in self.sums[start..start + rw].iter_mut().zip(src) {
+                    for c in 0..3 {
+                        p.fl[c] += t.fl[c];
+                    }
+                    p.f += t.f;
+                    p.count += t.count;
                 }
-                p.f += t.f;
-                p.count += t.count;
             }
         }
         for (s, c) in tile.splats {

@@ -317,6 +317,7 @@ impl Film {
         });
         TileBuffer {
             filter: self.filter,
+            unit_box: self.filter.is_unit_box(),
             reach,
             sums: vec![WeightedSum::default(); reach.area()],
             window: self.window,
@@ -340,10 +341,10 @@ impl Film {
         // Weighted Welford: this pass's weight n over the total weight.
         self.weight += n;
         let weight = n / self.weight;
-        for (i, px) in self.pixels.iter_mut().enumerate() {
-            let s = &pass.sums[i];
-            self.counts[i] += u64::from(s.count);
-            let denom = match self.estimator {
+        let estimator = self.estimator;
+        let add = |px: &mut PixelStats, count: &mut u64, s: &WeightedSum, splat: [f64; 3]| {
+            *count += u64::from(s.count);
+            let denom = match estimator {
                 Estimator::Weighted => s.f,
                 Estimator::Unbiased => n,
             };
@@ -353,14 +354,25 @@ impl Film {
             } else {
                 0.0
             };
-            // No splat buffer: the pass has no splats (camera integrators).
-            let splat = pass.splats.get(i).copied().unwrap_or_default();
             for (c, splat_c) in splat.into_iter().enumerate() {
                 let v = s.fl[c] * inv_denom + splat_scale * splat_c;
                 // Welford over pass values, weighted by pass size.
                 let delta = v - px.mean[c];
                 px.mean[c] += delta * weight;
                 px.m2[c] += n * delta * (v - px.mean[c]);
+            }
+        };
+        assert_eq!(pass.sums.len(), self.pixels.len(), "a pass of this film");
+        let pixels = self.pixels.iter_mut().zip(&mut self.counts).zip(&pass.sums);
+        if pass.splats.is_empty() {
+            // No splat buffer: the pass has no splats (camera integrators);
+            // each pixel's splat sums are zero.
+            for ((px, count), s) in pixels {
+                add(px, count, s, [0.0; 3]);
+            }
+        } else {
+            for (((px, count), s), splat) in pixels.zip(&pass.splats) {
+                add(px, count, s, *splat);
             }
         }
         if let (Some(dst), Some(src)) = (&mut self.aovs, &pass.aovs) {

@@ -219,7 +219,9 @@ impl BatchContext<'_> {
 /// Camera samples evaluated together by [`Integrator::li_batch`]: lane `i`
 /// is the camera ray `rays[i]` of pixel `pixels[i]` with its own sampler
 /// `samplers[i]` (a copy positioned at that sample, cursor at
-/// [`FIRST_INTEGRATOR_DIMENSION`]), and its value goes to `results[i]`.
+/// [`FIRST_INTEGRATOR_DIMENSION`]), and its value goes to `results[i]`
+/// (written by [`Integrator::li_batch`], which fills `results` with one
+/// value per lane: [`CameraBatch::push`] leaves it alone).
 /// Buffers are kept across [`CameraBatch::clear`], so a tile allocates
 /// them once.
 #[derive(Clone, Debug, Default)]
@@ -230,7 +232,8 @@ pub struct CameraBatch {
     pub pixels: Vec<UVec2>,
     /// Their samplers.
     pub samplers: Vec<Sampler>,
-    /// Their values, written by [`Integrator::li_batch`].
+    /// Their values, one per lane in lane order, written by
+    /// [`Integrator::li_batch`].
     pub results: Vec<LiSample>,
 }
 
@@ -256,12 +259,12 @@ impl CameraBatch {
     }
 
     /// Adds the camera sample along `ray` of `pixel`, with a copy of
-    /// `sampler` (positioned at it) and a default result.
+    /// `sampler` (positioned at it).
+    #[inline]
     pub fn push(&mut self, ray: Ray, pixel: UVec2, sampler: &Sampler) {
         self.rays.push(ray);
         self.pixels.push(pixel);
         self.samplers.push(sampler.clone());
-        self.results.push(LiSample::default());
     }
 
     /// Removes every sample, keeping the buffers.
@@ -318,13 +321,15 @@ pub trait Integrator: Send + Sync {
         false
     }
 
-    /// Writes the value of every lane of `batch` to `batch.results`: the
-    /// values `li` gives, bit for bit, and the same rays counted. The
-    /// default calls `li` lane by lane.
+    /// Replaces `batch.results` with the value of every lane of `batch`,
+    /// in lane order: the values `li` gives, bit for bit, and the same
+    /// rays counted. The default calls `li` lane by lane.
     fn li_batch(&self, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
+        batch.results.clear();
         for i in 0..batch.len() {
             let mut tcx = cx.sample(&mut batch.samplers[i], batch.pixels[i]);
-            batch.results[i] = self.li(&batch.rays[i], &mut tcx);
+            let value = self.li(&batch.rays[i], &mut tcx);
+            batch.results.push(value);
         }
     }
 }

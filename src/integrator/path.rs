@@ -127,6 +127,9 @@ pub fn rr_survival(beta: Rgb, eta_scale: f32) -> f32 {
 #[derive(Clone, Copy, Debug)]
 pub(super) struct PathParams {
     mis: MisWeights,
+    /// `1 / n_l`, the weight of each light sample's contribution (derived
+    /// here once rather than per vertex).
+    inv_light_samples: f32,
     /// `max_depth`, capped at [`SEGMENT_LIMIT`].
     max_depth: u32,
     rr: bool,
@@ -135,8 +138,10 @@ pub(super) struct PathParams {
 
 impl PathParams {
     pub(super) fn new(settings: &Settings) -> PathParams {
+        let mis = mis_weights(settings, 1);
         PathParams {
-            mis: mis_weights(settings, 1),
+            mis,
+            inv_light_samples: 1.0 / mis.n_light as f32,
             max_depth: settings.max_depth.min(SEGMENT_LIMIT),
             rr: settings.rr,
             rr_depth: settings.rr_depth,
@@ -298,11 +303,12 @@ impl PathState {
     /// Returns whether the path goes on along [`PathState::ray`].
     #[inline]
     pub(super) fn finish_vertex(&mut self, params: &PathParams) -> bool {
-        let n_light = params.mis.n_light;
-        if n_light > 0 {
-            self.l += self.beta * self.nee * (1.0 / n_light as f32);
+        if params.mis.n_light > 0 {
+            self.l += self.beta * self.nee * params.inv_light_samples;
         }
-        let Some(scatter) = self.scatter.take() else {
+        // `shade` sets `scatter` on every vertex it hands here, so it is
+        // read, not taken.
+        let Some(scatter) = self.scatter else {
             return false;
         };
         self.beta *= scatter.weight;

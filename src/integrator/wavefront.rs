@@ -33,10 +33,10 @@
 
 use std::cell::RefCell;
 
-use super::estimate::ShadowTest;
 use super::path::{PathParams, PathState};
 use super::{BatchContext, CameraBatch, RayKind};
 use crate::accel::{Coherence, Hit};
+use crate::color::Rgb;
 use crate::geometry::Ray;
 
 /// The per-thread working set of the driver (about 400 bytes per lane
@@ -50,8 +50,10 @@ struct Buffers {
     /// The live paths' segments and what they hit.
     rays: Vec<Ray>,
     hits: Vec<Hit>,
-    /// Queued shadow tests with their lanes, their rays and the answers.
-    tests: Vec<(u32, ShadowTest)>,
+    /// Queued shadow tests: the lane and contribution of each, its ray at
+    /// the same index of `shadow_rays` (queued there directly, the slice
+    /// the batch query reads), and the answers.
+    tests: Vec<(u32, Rgb)>,
     shadow_rays: Vec<Ray>,
     occluded: Vec<bool>,
 }
@@ -68,19 +70,32 @@ pub(super) fn li_batch(batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
 fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
     let params = PathParams::new(cx.settings);
     let (scene, accel) = (cx.scene, cx.accel);
-    b.paths.clear();
-    b.paths
-        .extend(batch.rays.iter().map(|&ray| PathState::new(ray)));
-    b.live.clear();
-    b.live.extend(0..batch.len() as u32);
+    let Buffers {
+        paths,
+        live,
+        rays,
+        hits,
+        tests,
+        shadow_rays,
+        occluded,
+    } = b;
+    let lanes = batch.len();
+    paths.clear();
+    paths.extend(batch.rays.iter().map(|&ray| PathState::new(ray)));
+    // Every per-lane slice has the length `lanes`, so one check of a lane
+    // index serves all three.
+    let paths = &mut paths[..lanes];
+    let samplers = &mut batch.samplers[..lanes];
+    let pixels = &batch.pixels[..lanes];
+    live.clear();
+    live.extend(0..lanes as u32);
     let mut kind = RayKind::Camera;
-    while !b.live.is_empty() {
+    while !live.is_empty() {
         // 1. Trace the live paths' segments.
-        let n = b.live.len();
-        b.rays.clear();
-        b.rays
-            .extend(b.live.iter().map(|&i| b.paths[i as usize].ray));
-        b.hits.resize(n, Hit::MISS);
+        let n = live.len();
+        rays.clear();
+        rays.extend(live.iter().map(|&i| paths[i as usize].ray));
+        hits.resize(n, Hit::MISS);
         // Camera rays, and the shadow rays from their hits, are coherent;
         // after a bounce neither is (measured: the flag on later shadow
         // rays costs ~4% more instructions in Embree).
@@ -88,46 +103,44 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
             RayKind::Camera => Coherence::Coherent,
             _ => Coherence::Incoherent,
         };
-        accel.intersect_batch(&b.rays, &mut b.hits[..n], coherence);
+        accel.intersect_batch(rays, &mut hits[..n], coherence);
         cx.counters.count_n(kind, n);
         // 2. Shade the vertices, queueing their shadow rays.
-        b.tests.clear();
+        tests.clear();
+        shadow_rays.clear();
+        let (rays, hits) = (&rays[..n], &hits[..n]);
         let mut kept = 0;
         for k in 0..n {
-            let lane = b.live[k];
+            let lane = live[k];
             let i = lane as usize;
-            let (ray, hit) = (&b.rays[k], &b.hits[k]);
+            let (ray, hit) = (&rays[k], &hits[k]);
             let it = hit.is_hit().then(|| scene.hit_interaction(ray, hit));
-            let mut tcx = cx.sample(&mut batch.samplers[i], batch.pixels[i]);
-            let tests = &mut b.tests;
-            let pending = b.paths[i].shade(it.as_ref(), &mut tcx, &params, |_, _, test| {
-                tests.push((lane, test));
+            let mut tcx = cx.sample(&mut samplers[i], pixels[i]);
+            let pending = paths[i].shade(it.as_ref(), &mut tcx, &params, |_, _, test| {
+                tests.push((lane, test.contribution));
+                shadow_rays.push(test.ray);
             });
             if pending {
-                b.live[kept] = lane;
+                live[kept] = lane;
                 kept += 1;
             }
         }
-        b.live.truncate(kept);
+        live.truncate(kept);
         // 3. Resolve the shadow rays.
-        if !b.tests.is_empty() {
-            let m = b.tests.len();
-            b.shadow_rays.clear();
-            b.shadow_rays.extend(b.tests.iter().map(|(_, t)| t.ray));
-            b.occluded.resize(m, false);
-            accel.occluded_batch(&b.shadow_rays, &mut b.occluded[..m], coherence);
+        if !tests.is_empty() {
+            let m = tests.len();
+            occluded.resize(m, false);
+            accel.occluded_batch(shadow_rays, &mut occluded[..m], coherence);
             cx.counters.count_n(RayKind::Shadow, m);
-            for ((lane, test), &occluded) in b.tests.iter().zip(&b.occluded) {
-                b.paths[*lane as usize].nee += test.visible(occluded);
+            for (&(lane, contribution), &occluded) in tests.iter().zip(occluded.iter()) {
+                // What `ShadowTest::visible` adds, black included.
+                paths[lane as usize].nee += if occluded { Rgb::BLACK } else { contribution };
             }
         }
         // 4. Continue the paths.
-        let paths = &mut b.paths;
-        b.live
-            .retain(|&lane| paths[lane as usize].finish_vertex(&params));
+        live.retain(|&lane| paths[lane as usize].finish_vertex(&params));
         kind = RayKind::Bounce;
     }
-    for (result, path) in batch.results.iter_mut().zip(&b.paths) {
-        *result = path.result();
-    }
+    batch.results.clear();
+    batch.results.extend(paths.iter().map(PathState::result));
 }

@@ -215,6 +215,7 @@ impl TileSamples<'_> {
             return;
         }
         self.integrator.li_batch(batch, cx);
+        assert_eq!(batch.results.len(), rasters.len(), "one value per lane");
         for (&raster, sample) in rasters.iter().zip(&batch.results) {
             self.recorder.record(cx.film, raster, sample);
         }
