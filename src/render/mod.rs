@@ -135,6 +135,7 @@ fn render_tile(
         tile,
         plan,
         scene,
+        pinhole: !scene.camera.is_thin_lens(),
         integrator,
         recorder: Recorder::new(settings, want_aovs),
     };
@@ -159,6 +160,8 @@ struct TileSamples<'a> {
     tile: PixelRect,
     plan: &'a PlannedPass,
     scene: &'a Scene,
+    /// Whether the camera is a pinhole, which ignores the lens dimensions.
+    pinhole: bool,
     integrator: &'a dyn Integrator,
     recorder: Recorder,
 }
@@ -225,11 +228,22 @@ impl TileSamples<'_> {
 
     /// The film position and camera ray of sample `j` of pixel `(x, y)`,
     /// the sampler left at the integrator's first dimension.
+    ///
+    /// A pinhole never reads the lens point, so its two dimensions are
+    /// skipped rather than computed: by the sampler's contract the cursor
+    /// after [`Sampler::set_dimension`] is the one after the draw, so the
+    /// integrator's values are the same (for the point-set samplers it is
+    /// one store instead of a scrambled 2D point).
     #[inline(always)]
     fn camera_sample(&self, sampler: &mut Sampler, x: i64, y: i64, j: u32) -> (Vec2, Ray) {
         sampler.start_pixel_sample(pixel_id(x, y), self.plan.first_index + u64::from(j));
         let raster = Vec2::new(x as f32, y as f32) + sampler.pixel_2d();
-        let u_lens = sampler.next_2d();
+        let u_lens = if self.pinhole {
+            sampler.set_dimension(FIRST_INTEGRATOR_DIMENSION);
+            Vec2::ZERO
+        } else {
+            sampler.next_2d()
+        };
         debug_assert_eq!(sampler.dimension(), FIRST_INTEGRATOR_DIMENSION);
         (raster, self.scene.camera.generate_ray(raster, u_lens))
     }
