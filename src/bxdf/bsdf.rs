@@ -246,28 +246,18 @@ impl<'a> Bsdf<'a> {
             return None;
         }
         let flags = self.bxdf.flags();
-        let side = go.signum();
-        if side < 0.0 && self.sidedness == Sidedness::OneSided && !flags.is_transmissive() {
+        if go < 0.0 && self.sidedness == Sidedness::OneSided && !flags.is_transmissive() {
             return None;
         }
         // Without a shading normal (ns = ng, every flat mesh) ns is always
         // valid for the tilt — wo·ns = wo·ng and 2(wo·ng) − wo·ng ≥ m — and
-        // side·(side·ns) = ns exactly, so the test is skipped.
-        let n = if self.ns == self.ng {
-            self.ns
+        // side·(side·ns) = ns exactly, so the test is skipped; without a
+        // tangent too, the frame is Duff et al.'s around ns. That is the
+        // common case, kept here; the rest is out of line.
+        let frame = if self.ns == self.ng && self.tangent.is_none() {
+            Frame::from_normal(self.ns)
         } else {
-            side * tilt(side * self.ns, side * self.ng, wo)
-        };
-        let frame = match self
-            .tangent
-            .and_then(|t| (t - t.dot(n) * n).try_normalize())
-        {
-            Some(s) => Frame {
-                s,
-                t: n.cross(s),
-                n,
-            },
-            None => Frame::from_normal(n),
+            self.oriented_frame(wo, go)
         };
         let wo_local = frame.to_local(wo);
         if wo_local.z == 0.0 {
@@ -281,6 +271,34 @@ impl<'a> Bsdf<'a> {
             wo: wo_local,
             go,
         })
+    }
+
+    /// The frame of [`Bsdf::at`] for `wo` (with `go` = wo·ng, finite and
+    /// non-zero) where a shading normal or a tangent is present: `ns`
+    /// tilted for `wo` (module doc), on `wo`'s side, and the tangent
+    /// projected into its plane as the local x axis (Duff et al.'s frame
+    /// when there is none, or it is parallel to the normal). Out of line:
+    /// the bisection would otherwise make every caller of `at` carry its
+    /// registers.
+    #[inline(never)]
+    fn oriented_frame(&self, wo: Vec3, go: f32) -> Frame {
+        let side = go.signum();
+        let n = if self.ns == self.ng {
+            self.ns
+        } else {
+            side * tilt(side * self.ns, side * self.ng, wo)
+        };
+        match self
+            .tangent
+            .and_then(|t| (t - t.dot(n) * n).try_normalize())
+        {
+            Some(s) => Frame {
+                s,
+                t: n.cross(s),
+                n,
+            },
+            None => Frame::from_normal(n),
+        }
     }
 
     /// The shading normal actually used for `wo` (after the tilt), on

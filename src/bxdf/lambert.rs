@@ -13,14 +13,21 @@ use std::f32::consts::FRAC_1_PI;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lambert {
     reflectance: Rgb,
+    /// [`Lambert::flags`], a function of ρ alone: decided once here
+    /// rather than by three comparisons at every shading point.
+    flags: BxdfFlags,
 }
 
 impl Lambert {
     /// Diffuse reflectance ρ ∈ [0, 1]³ (the albedo, unitless).
     pub fn new(reflectance: Rgb) -> Result<Lambert, BxdfError> {
-        Ok(Lambert {
-            reflectance: check_unit_color("reflectance", reflectance)?,
-        })
+        let reflectance = check_unit_color("reflectance", reflectance)?;
+        let flags = if reflectance.is_black() {
+            BxdfFlags::NONE
+        } else {
+            BxdfFlags::DIFFUSE_REFLECTION
+        };
+        Ok(Lambert { reflectance, flags })
     }
 
     /// The reflectance ρ.
@@ -38,8 +45,9 @@ impl Lambert {
         }
     }
 
-    /// A cosine-weighted direction on the side of `wo`.
-    #[inline]
+    /// A cosine-weighted direction on the side of `wo`. Always inlined
+    /// (it is small): called, it returned its sample through memory.
+    #[inline(always)]
     pub fn sample(&self, wo: Vec3, _uc: f32, u: Vec2, _mode: TransportMode) -> Option<BxdfSample> {
         if wo.z == 0.0 {
             return None;
@@ -83,14 +91,10 @@ impl Lambert {
         }
     }
 
-    /// Diffuse reflection.
+    /// Diffuse reflection (none for ρ = 0).
     #[inline]
     pub fn flags(&self) -> BxdfFlags {
-        if self.reflectance.is_black() {
-            BxdfFlags::NONE
-        } else {
-            BxdfFlags::DIFFUSE_REFLECTION
-        }
+        self.flags
     }
 
     /// ρ.

@@ -34,6 +34,9 @@ pub struct Mixture {
     lobes: [Lobe; MAX_COMPONENTS],
     weights: [f32; MAX_COMPONENTS],
     len: usize,
+    /// The union of the lobes' flags ([`Mixture::flags`]), formed once:
+    /// every shading point asks for it.
+    flags: BxdfFlags,
 }
 
 impl Mixture {
@@ -80,10 +83,12 @@ impl Mixture {
             lobes: [filler; MAX_COMPONENTS],
             weights: [0.0; MAX_COMPONENTS],
             len: components.len(),
+            flags: BxdfFlags::NONE,
         };
         for (i, &(w, l)) in components.iter().enumerate() {
             mixture.lobes[i] = l;
             mixture.weights[i] = w / total;
+            mixture.flags = mixture.flags | l.flags();
         }
         Ok(mixture)
     }
@@ -157,10 +162,9 @@ impl Mixture {
     }
 
     /// The union of the lobes' flags.
+    #[inline]
     pub fn flags(&self) -> BxdfFlags {
-        self.lobes()
-            .iter()
-            .fold(BxdfFlags::NONE, |f, l| f | l.flags())
+        self.flags
     }
 
     /// Σ of the lobes' nominal albedos.
