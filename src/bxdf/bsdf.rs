@@ -242,7 +242,8 @@ impl<'a> Bsdf<'a> {
     #[inline]
     pub fn at(&self, wo: Vec3) -> Option<LocalBsdf<'a>> {
         let go = wo.dot(self.ng);
-        if !go.is_finite() || go == 0.0 {
+        // Finite and non-zero (NaN fails both comparisons).
+        if !(go.abs() > 0.0 && go.abs() < f32::INFINITY) {
             return None;
         }
         let flags = self.bxdf.flags();
@@ -252,17 +253,24 @@ impl<'a> Bsdf<'a> {
         // Without a shading normal (ns = ng, every flat mesh) ns is always
         // valid for the tilt — wo·ns = wo·ng and 2(wo·ng) − wo·ng ≥ m — and
         // side·(side·ns) = ns exactly, so the test is skipped; without a
-        // tangent too, the frame is Duff et al.'s around ns. That is the
-        // common case, kept here; the rest is out of line.
-        let frame = if self.ns == self.ng && self.tangent.is_none() {
-            Frame::from_normal(self.ns)
+        // tangent too, the frame is Duff et al.'s around ns, and ωo's
+        // local z is wo·ns = wo·ng = go, the same product of the same
+        // bits, already known to be non-zero. That is the common case,
+        // kept here; the rest is out of line. The normals are compared
+        // bit for bit (three integer comparisons, not six float ones):
+        // normals equal but for the sign of a zero take the other branch,
+        // which builds the same frame from `ns`.
+        let (frame, wo_local) = if same_bits(self.ns, self.ng) && self.tangent.is_none() {
+            let frame = Frame::from_normal(self.ns);
+            (frame, Vec3::new(wo.dot(frame.s), wo.dot(frame.t), go))
         } else {
-            self.oriented_frame(wo, go)
+            let frame = self.oriented_frame(wo, go);
+            let wo_local = frame.to_local(wo);
+            if wo_local.z == 0.0 {
+                return None;
+            }
+            (frame, wo_local)
         };
-        let wo_local = frame.to_local(wo);
-        if wo_local.z == 0.0 {
-            return None;
-        }
         Some(LocalBsdf {
             bxdf: self.bxdf,
             flags,
@@ -427,6 +435,13 @@ impl<'a> LocalBsdf<'a> {
             eta: s.eta,
         })
     }
+}
+
+/// Whether `a` and `b` have the same bits (`==` without the float
+/// comparisons' special cases for ±0 and NaN).
+#[inline]
+fn same_bits(a: Vec3, b: Vec3) -> bool {
+    a.to_array().map(f32::to_bits) == b.to_array().map(f32::to_bits)
 }
 
 /// The shading normal for `wo`, all three on the same side (wo·ng > 0,
