@@ -242,23 +242,61 @@ impl<'a> Bsdf<'a> {
     #[inline]
     pub fn at(&self, wo: Vec3) -> Option<LocalBsdf<'a>> {
         let go = wo.dot(self.ng);
-        if !go.is_finite() || go == 0.0 {
+        // Finite and non-zero (NaN fails both comparisons).
+        if !(go.abs() > 0.0 && go.abs() < f32::INFINITY) {
             return None;
         }
         let flags = self.bxdf.flags();
-        let side = go.signum();
-        if side < 0.0 && self.sidedness == Sidedness::OneSided && !flags.is_transmissive() {
+        if go < 0.0 && self.sidedness == Sidedness::OneSided && !flags.is_transmissive() {
             return None;
         }
         // Without a shading normal (ns = ng, every flat mesh) ns is always
         // valid for the tilt — wo·ns = wo·ng and 2(wo·ng) − wo·ng ≥ m — and
-        // side·(side·ns) = ns exactly, so the test is skipped.
+        // side·(side·ns) = ns exactly, so the test is skipped; without a
+        // tangent too, the frame is Duff et al.'s around ns, and ωo's
+        // local z is wo·ns = wo·ng = go, the same product of the same
+        // bits, already known to be non-zero. That is the common case,
+        // kept here; the rest is out of line. The normals are compared
+        // bit for bit (three integer comparisons, not six float ones):
+        // normals equal but for the sign of a zero take the other branch,
+        // which builds the same frame from `ns`.
+        let (frame, wo_local) = if same_bits(self.ns, self.ng) && self.tangent.is_none() {
+            let frame = Frame::from_normal(self.ns);
+            (frame, Vec3::new(wo.dot(frame.s), wo.dot(frame.t), go))
+        } else {
+            let frame = self.oriented_frame(wo, go);
+            let wo_local = frame.to_local(wo);
+            if wo_local.z == 0.0 {
+                return None;
+            }
+            (frame, wo_local)
+        };
+        Some(LocalBsdf {
+            bxdf: self.bxdf,
+            flags,
+            frame,
+            ng: self.ng,
+            wo: wo_local,
+            go,
+        })
+    }
+
+    /// The frame of [`Bsdf::at`] for `wo` (with `go` = wo·ng, finite and
+    /// non-zero) where a shading normal or a tangent is present: `ns`
+    /// tilted for `wo` (module doc), on `wo`'s side, and the tangent
+    /// projected into its plane as the local x axis (Duff et al.'s frame
+    /// when there is none, or it is parallel to the normal). Out of line:
+    /// the bisection would otherwise make every caller of `at` carry its
+    /// registers.
+    #[inline(never)]
+    fn oriented_frame(&self, wo: Vec3, go: f32) -> Frame {
+        let side = go.signum();
         let n = if self.ns == self.ng {
             self.ns
         } else {
             side * tilt(side * self.ns, side * self.ng, wo)
         };
-        let frame = match self
+        match self
             .tangent
             .and_then(|t| (t - t.dot(n) * n).try_normalize())
         {
@@ -268,19 +306,7 @@ impl<'a> Bsdf<'a> {
                 n,
             },
             None => Frame::from_normal(n),
-        };
-        let wo_local = frame.to_local(wo);
-        if wo_local.z == 0.0 {
-            return None;
         }
-        Some(LocalBsdf {
-            bxdf: self.bxdf,
-            flags,
-            frame,
-            ng: self.ng,
-            wo: wo_local,
-            go,
-        })
     }
 
     /// The shading normal actually used for `wo` (after the tilt), on
@@ -409,6 +435,13 @@ impl<'a> LocalBsdf<'a> {
             eta: s.eta,
         })
     }
+}
+
+/// Whether `a` and `b` have the same bits (`==` without the float
+/// comparisons' special cases for ±0 and NaN).
+#[inline]
+fn same_bits(a: Vec3, b: Vec3) -> bool {
+    a.to_array().map(f32::to_bits) == b.to_array().map(f32::to_bits)
 }
 
 /// The shading normal for `wo`, all three on the same side (wo·ng > 0,
