@@ -362,7 +362,9 @@ impl AreaLight {
     fn toward(&self, ctx: &LightSampleContext, k: usize, p: Vec3) -> Option<Toward> {
         let to_light = p - ctx.p;
         let dist2 = to_light.length_squared();
-        if !(dist2 > 0.0 && dist2.is_finite()) {
+        // 0 < r² < ∞ (false for NaN): two comparisons, where
+        // `is_finite` compiles to integer tests of the bits.
+        if !(dist2 > 0.0 && dist2 < f32::INFINITY) {
             return None;
         }
         let distance = dist2.sqrt();
@@ -394,18 +396,16 @@ impl AreaLight {
         if !positive(pdf) {
             return None;
         }
-        let n = self.triangles[k].n;
+        // The normal on the receiver's side: ±n by the sign of cos θ_l
+        // (never 0 or NaN here), a product by ±1 rather than a select.
+        let n = self.triangles[k].n * 1.0f32.copysign(toward.cos_l);
         Some(LightLiSample {
             wi: toward.wi,
             l: self.radiance,
             pdf,
             is_delta: false,
             distance: toward.distance,
-            target: Some(LightPoint {
-                p,
-                n: if toward.cos_l > 0.0 { n } else { -n },
-                p_error,
-            }),
+            target: Some(LightPoint { p, n, p_error }),
         })
     }
 

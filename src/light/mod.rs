@@ -228,7 +228,13 @@ pub struct LightLePdf {
 
 /// A light source: a closed set dispatched by `match` (pbrt-v4's
 /// `TaggedPointer` light, STYLE.md §1).
+///
+/// The tag is an explicit byte (`repr(u8)`): without it the compiler
+/// hides the variant in a niche of one variant's fields, and every
+/// `match` first decodes it (five instructions more per dispatch, two or
+/// three dispatches per light sample).
 #[derive(Clone, Debug)]
+#[repr(u8)]
 pub enum Light {
     /// Isotropic point light.
     Point(PointLight),

@@ -35,7 +35,10 @@ pub struct SelectedLight {
     pub u_remapped: f32,
 }
 
+/// The tag is an explicit byte (`repr(u8)`), as [`Light`]'s: read
+/// directly rather than decoded from a niche of the table's `Vec`.
 #[derive(Clone, Debug, PartialEq)]
+#[repr(u8)]
 enum Strategy {
     Empty,
     Single,
