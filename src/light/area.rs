@@ -362,8 +362,8 @@ impl AreaLight {
     fn toward(&self, ctx: &LightSampleContext, k: usize, p: Vec3) -> Option<Toward> {
         let to_light = p - ctx.p;
         let dist2 = to_light.length_squared();
-        // 0 < r² < ∞ (false for NaN): two comparisons, where
-        // `is_finite` compiles to integer tests of the bits.
+        // 0 < r² < ∞ (false for NaN), the same test as `is_finite` for a
+        // positive r².
         if !(dist2 > 0.0 && dist2 < f32::INFINITY) {
             return None;
         }
