@@ -217,9 +217,8 @@ pub enum SobolScope {
     /// power of two every pass, and the first `2^m` samples whatever the
     /// pass size, are scrambled (t, m, s)-nets — the Sobol' points are a
     /// (t, s)-sequence in base 2 (Niederreiter 1987), and padding blocks
-    /// shuffle indices by a nested uniform scramble of the index, which
-    /// maps aligned blocks of `2^m` indices onto aligned blocks (Burley
-    /// 2020, §4) — so a render of `2^m` spp converges like one `2^m`-point
+    /// shuffle indices by [`shell_shuffle`], which maps every aligned block
+    /// of `2^m` indices onto itself — so a render of `2^m` spp converges like one `2^m`-point
     /// set however it is split into passes. Pass means are then negatively
     /// correlated, and their spread overestimates the variance of the image.
     Sequence,
@@ -290,6 +289,27 @@ fn scramble_word_untabulated(d: u32) -> u64 {
     word_hash(u64::from(d) ^ TAG_SCRAMBLE)
 }
 
+/// A random bijection of the sequence indices that maps every aligned block
+/// of `2^m` indices onto itself as a nested (Owen) permutation: index `i`
+/// keeps its highest set bit (its "shell" `[2^j, 2^{j+1})`; 0 and 1 form
+/// the first) and the bits below it are nested-uniform scrambled, each
+/// flipped by a hash of the more significant bits (Burley 2020, §4, whose
+/// shuffle scrambles all 32 bits). The first `2^m` indices map onto
+/// themselves, so padding dimensions draw the same Sobol' points as the
+/// first block, re-paired at random within shells — and a shuffled index
+/// is no larger than the index, so generating its point takes as few
+/// steps as the unshuffled one (a full 32-bit scramble made the padding
+/// blocks' Sobol' loop run ~16 steps per value).
+#[inline]
+fn shell_shuffle(i: u32, key: u64) -> u32 {
+    let low = if i < 2 {
+        1
+    } else {
+        (1u32 << (31 - i.leading_zeros())) - 1
+    };
+    (i & !low) | (owen_scramble_reversed(i.reverse_bits(), key) & low)
+}
+
 /// Owen-scrambled Sobol' points.
 #[derive(Clone, Debug)]
 pub struct SobolSampler {
@@ -345,16 +365,16 @@ impl SobolSampler {
     }
 
     /// The point index of the current sample for the draw keyed by `key`:
-    /// a random permutation of the pass's N indices, or (sequence) a
-    /// nested uniform scramble of the sequence index, which keeps every
-    /// aligned block of `2^m` indices an aligned block.
+    /// a random permutation of the pass's N indices, or (sequence)
+    /// [`shell_shuffle`] of the sequence index, which keeps every aligned
+    /// block of `2^m` indices in place.
     #[inline]
     fn shuffled_index(&self, key: u64) -> u32 {
         let c = &self.cursor;
         let key = hash2_prehashed(key, TAG_SHUFFLE_HASH);
         match self.scope {
             SobolScope::Passes => permutation_element(c.index_in_pass, c.samples_per_pass, key),
-            SobolScope::Sequence => owen_scramble_reversed(c.index_in_pass.reverse_bits(), key),
+            SobolScope::Sequence => shell_shuffle(c.index_in_pass, key),
         }
     }
 
@@ -592,6 +612,28 @@ mod tests {
                 assert_eq!(v, s.value_2d(d), "dimension {d}");
                 assert_eq!(s.next_1d(), s.value_1d(d + 2), "dimension {}", d + 2);
             }
+        }
+    }
+
+    #[test]
+    fn shell_shuffle_permutes_every_aligned_block_onto_itself() {
+        for key in [1u64, 0x9e37_79b9_7f4a_7c15, u64::MAX] {
+            let key = super::super::hash::mix64(key);
+            let image: Vec<u32> = (0..1024).map(|i| shell_shuffle(i, key)).collect();
+            // Each aligned block of 2^m indices (m = 0 … 10) maps onto itself.
+            for m in 1..=10 {
+                for block in image.chunks(1 << m) {
+                    let first = block.iter().min().unwrap() & !((1 << m) - 1);
+                    let mut sorted = block.to_vec();
+                    sorted.sort_unstable();
+                    let expected: Vec<u32> = (first..first + (1 << m)).collect();
+                    assert_eq!(sorted, expected, "m = {m}");
+                }
+            }
+            // Not the identity, and never larger than the shell.
+            assert!(image.iter().enumerate().any(|(i, &j)| i as u32 != j));
+            let top = (0..1024u32).map(|i| i.max(1).ilog2());
+            assert!(image.iter().zip(top).all(|(&j, t)| j.max(1).ilog2() == t));
         }
     }
 
