@@ -225,19 +225,21 @@ impl Schedule {
                 first_index: self.passes * u64::from(*pass_spp),
             }),
             Mode::Budget(budget) => match budget.next_pass(elapsed, remaining) {
-                // A sequence sampler continues its sequence whatever the
-                // pass size; the others build each pass's point set for its
-                // own size, so each pass gets its own seed.
-                Some(spp) if self.kind.spans_passes() => Some(PlannedPass {
-                    spp,
-                    sampler: Sampler::new(self.kind, spp, self.seed)?,
-                    first_index: self.done_spp,
-                }),
-                Some(spp) => Some(PlannedPass {
-                    spp,
-                    sampler: Sampler::new(self.kind, spp, mix64(self.seed ^ mix64(self.passes)))?,
-                    first_index: 0,
-                }),
+                Some(spp) => {
+                    // A sequence sampler continues its sequence whatever
+                    // the pass size; the others build each pass's point set
+                    // for its own size, so each pass gets its own seed.
+                    let (seed, first_index) = if self.kind.spans_passes() {
+                        (self.seed, self.done_spp)
+                    } else {
+                        (mix64(self.seed ^ mix64(self.passes)), 0)
+                    };
+                    Some(PlannedPass {
+                        spp,
+                        sampler: Sampler::new(self.kind, spp, seed)?,
+                        first_index,
+                    })
+                }
                 None => None,
             },
         })

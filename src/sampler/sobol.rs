@@ -339,7 +339,7 @@ impl SobolSampler {
     }
 
     /// A Sobol' sampler of the given layout and scope.
-    pub fn with_scope(
+    fn with_scope(
         samples_per_pass: u32,
         seed: u64,
         layout: SobolLayout,
@@ -357,11 +357,6 @@ impl SobolSampler {
     /// The layout of dimensions.
     pub fn layout(&self) -> SobolLayout {
         self.layout
-    }
-
-    /// Which samples form one point set.
-    pub fn scope(&self) -> SobolScope {
-        self.scope
     }
 
     /// The point index of the current sample for the draw keyed by `key`:
