@@ -183,6 +183,16 @@ pub fn owen_scramble(v: u32, seed: u64) -> u32 {
 /// decorrelate the nodes of the tree: `owen_scramble_flips_sibling_subtrees_independently`).
 #[inline]
 pub fn owen_scramble_reversed(reversed: u32, key: u64) -> u32 {
+    owen_scramble_in_reversed_order(reversed, key).reverse_bits()
+}
+
+/// [`owen_scramble_reversed`] without its final bit reversal: the
+/// scrambled fraction, still bit-reversed. The two coordinates of a 2D
+/// draw are then reversed together by [`reverse_pair`], one 64-bit
+/// reversal (x86-64 has no bit-reversal instruction: a byte swap and
+/// three mask-and-shift rounds, whatever the width).
+#[inline]
+pub fn owen_scramble_in_reversed_order(reversed: u32, key: u64) -> u32 {
     let (seed, shift) = (key as u32, (key >> 32) as u32);
     let mut x = reversed;
     x ^= x.wrapping_mul(0x3d20_adea);
@@ -190,7 +200,16 @@ pub fn owen_scramble_reversed(reversed: u32, key: u64) -> u32 {
     x = x.wrapping_mul((seed >> 16) | 1);
     x ^= x.wrapping_mul(0x0552_6c56);
     x ^= x.wrapping_mul(0x53a2_2864);
-    (x ^ shift).reverse_bits()
+    x ^ shift
+}
+
+/// `(a.reverse_bits(), b.reverse_bits())` by one 64-bit reversal of the
+/// word `a:b` (the reversal of a concatenation is the concatenation of the
+/// reversals, in swapped order).
+#[inline]
+pub fn reverse_pair(a: u32, b: u32) -> (u32, u32) {
+    let r = ((u64::from(a) << 32) | u64::from(b)).reverse_bits();
+    (r as u32, (r >> 32) as u32)
 }
 
 #[cfg(test)]
@@ -297,6 +316,27 @@ mod tests {
                     assert!((p - 0.5).abs() < 0.015, "k = {k}, level {level}: {p}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn pairs_reverse_as_two_words() {
+        let mut state = 0x0bad_cafe_u64;
+        let words = [0u32, 1, 0x8000_0000, 0x7fff_ffff, u32::MAX, 0x1234_5678];
+        let pairs = words
+            .iter()
+            .flat_map(|&a| words.iter().map(move |&b| (a, b)));
+        let random = (0..20_000).map(|_| {
+            state = mix64(state);
+            (state as u32, (state >> 32) as u32)
+        });
+        for (a, b) in pairs.chain(random.collect::<Vec<_>>()) {
+            assert_eq!(reverse_pair(a, b), (a.reverse_bits(), b.reverse_bits()));
+            let key = mix64(u64::from(a) << 32 | u64::from(b));
+            assert_eq!(
+                owen_scramble_in_reversed_order(a, key).reverse_bits(),
+                owen_scramble_reversed(a, key)
+            );
         }
     }
 

@@ -371,7 +371,7 @@ fn point_set_next_2d<S: PointSetSampler>(s: &mut S) -> Vec2 {
     s.next_2d()
 }
 
-/// Tags the key of a pixel's sequence ([`PassCursor::start_sequence`]) so
+/// Tags the key of a pixel's sequence ([`PassCursor::locate_in_sequence`]) so
 /// it never equals a pass key (`hash2(pixel key, pass)`).
 const SEQUENCE_TAG: u64 = 0x7365_7175_656e_6365;
 
@@ -388,11 +388,11 @@ pub(crate) struct PassCursor {
     /// Global sample index within the pixel.
     pub sample_index: u64,
     /// Hash of (seed, pixel, pass): the key of this pass's point set (of
-    /// the pixel's sequence, after [`PassCursor::start_sequence`]).
+    /// the pixel's sequence, after [`PassCursor::locate_in_sequence`]).
     pub pass_key: u64,
     /// Index of the sample within its pass, `sample_index mod N` (within
     /// the pixel's sequence, `sample_index mod 2^32`, after
-    /// [`PassCursor::start_sequence`]).
+    /// [`PassCursor::locate_in_sequence`]).
     pub index_in_pass: u32,
     /// Next dimension to draw.
     pub dimension: u32,
@@ -417,25 +417,51 @@ impl PassCursor {
     /// Moves to a sample; the caller fills `pixel_2d`.
     #[inline]
     pub fn start(&mut self, pixel: UVec2, sample_index: u64) {
-        self.start_position(pixel, sample_index);
-        let n = u64::from(self.samples_per_pass);
-        let pass = sample_index / n;
-        self.index_in_pass = (sample_index % n) as u32;
-        self.pass_key = hash::hash2(hash::pixel_key(self.seed, pixel.x, pixel.y), pass);
+        let word = self.locate(pixel, sample_index);
+        self.key_pass(word);
     }
 
-    /// Moves to a sample of a sampler whose passes are consecutive pieces
-    /// of one point sequence per pixel: the key is the pixel's (one per
-    /// 2^32 samples, so a longer render continues with a fresh sequence
-    /// instead of repeating one) and the index is the global sample index.
+    /// Moves to a sample of pass `sample_index / N` without hashing its
+    /// key: `index_in_pass` is set, and the returned word is what
+    /// [`PassCursor::key_pass`] turns into `pass_key` (the pass number).
     #[inline]
-    pub fn start_sequence(&mut self, pixel: UVec2, sample_index: u64) {
+    pub fn locate(&mut self, pixel: UVec2, sample_index: u64) -> u64 {
+        self.start_position(pixel, sample_index);
+        let n = u64::from(self.samples_per_pass);
+        self.index_in_pass = (sample_index % n) as u32;
+        sample_index / n
+    }
+
+    /// As [`PassCursor::locate`], for a sampler whose passes are
+    /// consecutive pieces of one point sequence per pixel: the index is
+    /// the global sample index and the word names the pixel's sequence
+    /// (one per 2^32 samples, so a longer render continues with a fresh
+    /// sequence instead of repeating one).
+    #[inline]
+    pub fn locate_in_sequence(&mut self, pixel: UVec2, sample_index: u64) -> u64 {
         self.start_position(pixel, sample_index);
         self.index_in_pass = sample_index as u32;
-        self.pass_key = hash::hash2(
-            hash::pixel_key(self.seed, pixel.x, pixel.y),
-            (sample_index >> 32) ^ SEQUENCE_TAG,
-        );
+        (sample_index >> 32) ^ SEQUENCE_TAG
+    }
+
+    /// The global index of the first sample of the current pass (of the
+    /// current 2^32-sample sequence, after
+    /// [`PassCursor::locate_in_sequence`]): with the pixel, all that
+    /// `pass_key` depends on.
+    #[inline]
+    pub fn pass_origin(&self) -> u64 {
+        self.sample_index - u64::from(self.index_in_pass)
+    }
+
+    /// Sets `pass_key` to the key of the current pixel's pass (or
+    /// sequence) `word`, a word from [`PassCursor::locate`] or
+    /// [`PassCursor::locate_in_sequence`]: a function of (seed, pixel,
+    /// word) alone, so a sampler may skip this call while those stay the
+    /// same.
+    #[inline]
+    pub fn key_pass(&mut self, word: u64) {
+        let pixel = self.pixel;
+        self.pass_key = hash::hash2(hash::pixel_key(self.seed, pixel.x, pixel.y), word);
     }
 
     /// Moves to a sample without deriving its pass (`pass_key` and

@@ -47,7 +47,8 @@
 use glam::Vec2;
 
 use super::hash::{
-    hash2, hash2_prehashed, owen_scramble_reversed, permutation_element, unit_f32, word_hash,
+    hash2, hash2_prehashed, owen_scramble_in_reversed_order, owen_scramble_reversed,
+    permutation_element, reverse_pair, unit_f32, word_hash,
 };
 use super::{PassCursor, PointSetSampler};
 
@@ -159,13 +160,41 @@ const DIRECTIONS_REVERSED: [[u32; 32]; SOBOL_DIMENSIONS] = {
     table
 };
 
+/// Indices whose points are tabulated ([`LOW_POINTS_REVERSED`]): those
+/// below 64, every index of a pixel's sequence up to 64 spp.
+const TABULATED_INDICES: u32 = 64;
+
+/// `sobol_reversed(i, d)` for every index `i` below [`TABULATED_INDICES`]
+/// and every dimension `d`, built at compile time (8 KiB; the samples of
+/// a pixel read its first rows). A coordinate is the XOR of the direction
+/// numbers of its index's set bits, so any index's coordinate is the row
+/// of its low 6 bits XOR the direction numbers of its higher bits.
+const LOW_POINTS_REVERSED: [[u32; SOBOL_DIMENSIONS]; TABULATED_INDICES as usize] = {
+    let mut table = [[0u32; SOBOL_DIMENSIONS]; TABULATED_INDICES as usize];
+    let mut i = 1;
+    while i < TABULATED_INDICES as usize {
+        // Row i = row (i without its lowest set bit) XOR that bit's
+        // direction numbers.
+        let k = i.trailing_zeros() as usize;
+        let mut d = 0;
+        while d < SOBOL_DIMENSIONS {
+            table[i][d] = table[i & (i - 1)][d] ^ DIRECTIONS_REVERSED[d][k];
+            d += 1;
+        }
+        i += 1;
+    }
+    table
+};
+
 /// `sobol_u32(index, dimension).reverse_bits()`, from the reversed
-/// direction numbers (one XOR per set bit of `index`).
+/// direction numbers: the tabulated row of the low bits of `index`
+/// ([`LOW_POINTS_REVERSED`]), then one XOR per higher set bit.
 #[inline]
 fn sobol_reversed(index: u32, dimension: usize) -> u32 {
-    let v = &DIRECTIONS_REVERSED[dimension % SOBOL_DIMENSIONS];
-    let mut x = 0;
-    let mut i = index;
+    let dimension = dimension % SOBOL_DIMENSIONS;
+    let v = &DIRECTIONS_REVERSED[dimension];
+    let mut x = LOW_POINTS_REVERSED[(index % TABULATED_INDICES) as usize][dimension];
+    let mut i = index & !(TABULATED_INDICES - 1);
     while i != 0 {
         x ^= v[(i.trailing_zeros() % 32) as usize];
         i &= i - 1;
@@ -345,18 +374,33 @@ impl SobolSampler {
         layout: SobolLayout,
         scope: SobolScope,
     ) -> SobolSampler {
-        SobolSampler {
+        let mut sampler = SobolSampler {
             cursor: PassCursor::new(samples_per_pass, seed),
             layout,
             scope,
             padding_block: 0,
             padding_index: 0,
-        }
+        };
+        // Sample 0 of pixel (0, 0), keyed: `start` relies on `pass_key`
+        // always being the key of the cursor's pixel and pass.
+        let word = sampler.locate(glam::UVec2::ZERO, 0);
+        sampler.cursor.key_pass(word);
+        sampler
     }
 
     /// The layout of dimensions.
     pub fn layout(&self) -> SobolLayout {
         self.layout
+    }
+
+    /// Moves the cursor to a sample of the scope's pass (or sequence),
+    /// `pass_key` not yet updated; returns the word that keys it.
+    #[inline]
+    fn locate(&mut self, pixel: glam::UVec2, sample_index: u64) -> u64 {
+        match self.scope {
+            SobolScope::Passes => self.cursor.locate(pixel, sample_index),
+            SobolScope::Sequence => self.cursor.locate_in_sequence(pixel, sample_index),
+        }
     }
 
     /// The point index of the current sample for the draw keyed by `key`:
@@ -374,14 +418,34 @@ impl SobolSampler {
     }
 
     /// Sobol' coordinate `sobol_dim` of point `index`, scrambled by the key
+    /// of sampler dimension `d`, still bit-reversed (the value is
+    /// [`unit_f32`] of its reversal: [`SobolSampler::value`],
+    /// [`SobolSampler::pair`]).
+    #[inline]
+    fn scrambled_bits(&self, index: u32, sobol_dim: usize, d: u32) -> u32 {
+        let key = hash2_prehashed(self.cursor.pass_key, scramble_word(d));
+        owen_scramble_in_reversed_order(sobol_reversed(index, sobol_dim), key)
+    }
+
+    /// Sobol' coordinate `sobol_dim` of point `index`, scrambled by the key
     /// of sampler dimension `d`.
     #[inline]
     fn scrambled(&self, index: u32, sobol_dim: usize, d: u32) -> f32 {
-        let key = hash2_prehashed(self.cursor.pass_key, scramble_word(d));
-        unit_f32(owen_scramble_reversed(
-            sobol_reversed(index, sobol_dim),
-            key,
-        ))
+        SobolSampler::value(self.scrambled_bits(index, sobol_dim, d))
+    }
+
+    /// The value in `[0, 1)` of the bit-reversed scrambled coordinate `x`.
+    #[inline]
+    fn value(x: u32) -> f32 {
+        unit_f32(x.reverse_bits())
+    }
+
+    /// The 2D value of the bit-reversed scrambled coordinates `x`, `y`:
+    /// one 64-bit reversal for both.
+    #[inline]
+    fn pair(x: u32, y: u32) -> Vec2 {
+        let (x, y) = reverse_pair(x, y);
+        Vec2::new(unit_f32(x), unit_f32(y))
     }
 
     /// The point index of padding block `block` (≥ 1) of the global layout:
@@ -418,10 +482,11 @@ impl SobolSampler {
         }
     }
 
-    /// Dimension `d` under the global layout, given its point index.
+    /// Dimension `d` under the global layout, given its point index, still
+    /// bit-reversed ([`SobolSampler::scrambled_bits`]).
     #[inline]
-    fn global_1d(&self, index: u32, d: u32) -> f32 {
-        self.scrambled(index, d as usize % SOBOL_DIMENSIONS, d)
+    fn global_bits(&self, index: u32, d: u32) -> u32 {
+        self.scrambled_bits(index, d as usize % SOBOL_DIMENSIONS, d)
     }
 
     /// Dimension `d` under the padded-pairs layout (out of line: the
@@ -437,9 +502,9 @@ impl SobolSampler {
     #[inline(never)]
     fn padded_2d(&self, d: u32) -> Vec2 {
         let index = self.shuffled_index(hash2_prehashed(self.cursor.pass_key, dimension_hash(d)));
-        Vec2::new(
-            self.scrambled(index, 0, d),
-            self.scrambled(index, 1, d.wrapping_add(1)),
+        SobolSampler::pair(
+            self.scrambled_bits(index, 0, d),
+            self.scrambled_bits(index, 1, d.wrapping_add(1)),
         )
     }
 }
@@ -451,7 +516,7 @@ impl PointSetSampler for SobolSampler {
     fn value_1d(&self, d: u32) -> f32 {
         match self.layout {
             SobolLayout::PaddedPairs => self.padded_1d(d),
-            SobolLayout::Global => self.global_1d(self.global_index(d), d),
+            SobolLayout::Global => SobolSampler::value(self.global_bits(self.global_index(d), d)),
         }
     }
 
@@ -461,33 +526,44 @@ impl PointSetSampler for SobolSampler {
             SobolLayout::PaddedPairs => self.padded_2d(d),
             SobolLayout::Global => {
                 let e = d.wrapping_add(1);
-                Vec2::new(
-                    self.global_1d(self.global_index(d), d),
-                    self.global_1d(self.global_index(e), e),
+                SobolSampler::pair(
+                    self.global_bits(self.global_index(d), d),
+                    self.global_bits(self.global_index(e), e),
                 )
             }
         }
     }
 
+    /// Moves to a sample, hashing the pass key (four `mix64`) only when
+    /// the pixel or the pass (sequence) changes: the samples of a pixel in
+    /// one pass are drawn one after the other, and the key is a function
+    /// of the pixel and the pass's first sample index alone
+    /// ([`PassCursor::pass_origin`]).
+    ///
+    /// (A table of the 32 dimensions' scramble keys per pass key was
+    /// tried and measured worse: passes are often one sample per pixel
+    /// (`Settings::pass_spp`), and the larger sampler costs more in every
+    /// per-lane copy of the batched driver than it saves.)
     #[inline]
     fn start(&mut self, pixel: glam::UVec2, sample_index: u64) {
-        match self.scope {
-            SobolScope::Passes => self.cursor.start(pixel, sample_index),
-            SobolScope::Sequence => self.cursor.start_sequence(pixel, sample_index),
+        let keyed = (self.cursor.pixel, self.cursor.pass_origin());
+        let word = self.locate(pixel, sample_index);
+        if (pixel, self.cursor.pass_origin()) != keyed {
+            self.cursor.key_pass(word);
         }
         self.padding_block = 0;
         self.cursor.pixel_2d = self.value_2d(0);
     }
 
     /// The first 32 dimensions of the global layout — most draws of a
-    /// path — inline and call-free; padding blocks and the padded-pairs
-    /// layout out of line ([`SobolSampler::draw_1d`]).
+    /// path — inline and call-free; padding blocks
+    /// and the padded-pairs layout out of line ([`SobolSampler::draw_1d`]).
     #[inline]
     fn next_1d(&mut self) -> f32 {
         let d = self.cursor.dimension;
         self.cursor.dimension = d.wrapping_add(1);
         if self.layout == SobolLayout::Global && d < SOBOL_DIMENSIONS as u32 {
-            self.scrambled(self.cursor.index_in_pass, d as usize, d)
+            SobolSampler::value(self.scrambled_bits(self.cursor.index_in_pass, d as usize, d))
         } else {
             self.draw_1d(d)
         }
@@ -501,9 +577,9 @@ impl PointSetSampler for SobolSampler {
         self.cursor.dimension = d.wrapping_add(2);
         if self.layout == SobolLayout::Global && e < SOBOL_DIMENSIONS as u32 {
             let index = self.cursor.index_in_pass;
-            Vec2::new(
-                self.scrambled(index, d as usize, d),
-                self.scrambled(index, e as usize, e),
+            SobolSampler::pair(
+                self.scrambled_bits(index, d as usize, d),
+                self.scrambled_bits(index, e as usize, e),
             )
         } else {
             self.draw_2d(d)
@@ -518,7 +594,7 @@ impl SobolSampler {
         match self.layout {
             SobolLayout::Global => {
                 let index = self.global_index_cached(d);
-                self.global_1d(index, d)
+                SobolSampler::value(self.global_bits(index, d))
             }
             SobolLayout::PaddedPairs => self.padded_1d(d),
         }
@@ -531,7 +607,7 @@ impl SobolSampler {
             SobolLayout::Global => {
                 let e = d.wrapping_add(1);
                 let (i, j) = (self.global_index_cached(d), self.global_index_cached(e));
-                Vec2::new(self.global_1d(i, d), self.global_1d(j, e))
+                SobolSampler::pair(self.global_bits(i, d), self.global_bits(j, e))
             }
             SobolLayout::PaddedPairs => self.padded_2d(d),
         }
@@ -540,6 +616,7 @@ impl SobolSampler {
 
 #[cfg(test)]
 mod tests {
+    use super::super::FIRST_FREE_DIMENSION;
     use super::*;
 
     /// Whether the first `2^m` points of dimensions `dims` have exactly one
@@ -590,6 +667,153 @@ mod tests {
         for d in 0..SOBOL_DIMENSIONS {
             for i in (0..300u32).chain([u32::MAX, 0x8000_0001, 0x1234_5678]) {
                 assert_eq!(sobol_reversed(i, d), sobol_u32(i, d).reverse_bits());
+            }
+        }
+    }
+
+    /// The indices the table and loop of `sobol_reversed` must get right:
+    /// all below 4096, and around every power of two up to `u32::MAX`.
+    fn test_indices() -> Vec<u32> {
+        let mut indices: Vec<u32> = (0..4096).collect();
+        for k in 0..32 {
+            let p = 1u32 << k;
+            indices.extend([p - 1, p, p + 1, p | (p - 1), p | 63, !p]);
+        }
+        let mut state = 0x5eed_u64;
+        for _ in 0..2000 {
+            state = super::super::hash::mix64(state);
+            indices.extend([state as u32, (state >> 40) as u32]);
+        }
+        indices.push(u32::MAX);
+        indices
+    }
+
+    #[test]
+    fn tabulated_points_are_the_straightforward_points() {
+        for (i, row) in LOW_POINTS_REVERSED.iter().enumerate() {
+            for (d, &x) in row.iter().enumerate() {
+                assert_eq!(
+                    x,
+                    sobol_u32(i as u32, d).reverse_bits(),
+                    "index {i}, dim {d}"
+                );
+            }
+        }
+        for d in 0..SOBOL_DIMENSIONS {
+            for i in test_indices() {
+                assert_eq!(
+                    sobol_reversed(i, d),
+                    sobol_u32(i, d).reverse_bits(),
+                    "index {i}, dimension {d}"
+                );
+            }
+        }
+    }
+
+    /// Dimension `d` of sample `sample_index` of `pixel`, from the hash
+    /// primitives alone (no tables, no cached keys, no shared reversals):
+    /// what the sampler's draws must equal.
+    fn reference_value(
+        s: &SobolSampler,
+        pixel: glam::UVec2,
+        sample_index: u64,
+        d: u32,
+        pair_second: bool,
+    ) -> f32 {
+        let c = &s.cursor;
+        let n = u64::from(c.samples_per_pass);
+        let (index, word) = match s.scope {
+            SobolScope::Passes => ((sample_index % n) as u32, sample_index / n),
+            SobolScope::Sequence => (
+                sample_index as u32,
+                (sample_index >> 32) ^ super::super::SEQUENCE_TAG,
+            ),
+        };
+        let pass_key = hash2(
+            super::super::hash::pixel_key(c.seed, pixel.x, pixel.y),
+            word,
+        );
+        let shuffle = |key: u64| {
+            let key = hash2(key, TAG_SHUFFLE);
+            match s.scope {
+                SobolScope::Passes => permutation_element(index, c.samples_per_pass, key),
+                SobolScope::Sequence => shell_shuffle(index, key),
+            }
+        };
+        let (point, sobol_dim) = match s.layout {
+            SobolLayout::Global => match d / SOBOL_DIMENSIONS as u32 {
+                0 => (index, d as usize),
+                block => (
+                    shuffle(hash2(pass_key, !u64::from(block))),
+                    d as usize % SOBOL_DIMENSIONS,
+                ),
+            },
+            // The pair's index is keyed by its first dimension.
+            SobolLayout::PaddedPairs => {
+                let first = d - u32::from(pair_second);
+                (
+                    shuffle(hash2(pass_key, u64::from(first))),
+                    usize::from(pair_second),
+                )
+            }
+        };
+        let key = hash2(pass_key, u64::from(d) ^ TAG_SCRAMBLE);
+        let bits = sobol_u32(point, sobol_dim);
+        // The scramble in natural bit order: reverse in, reverse out.
+        unit_f32(owen_scramble_reversed(bits.reverse_bits(), key))
+    }
+
+    /// Every draw — film position, `next_1d`, `next_2d`, through padding
+    /// blocks — equals the straightforward computation, for both scopes
+    /// and layouts, pass sizes 1, 3, 4 and 64, and sample indices at the
+    /// edges of the point table, of powers of two and of the 2^32-sample
+    /// sequences, with the pixel changing, staying and coming back (the
+    /// cached pass key must follow).
+    #[test]
+    fn draws_equal_the_straightforward_values() {
+        let mut indices: Vec<u64> = (0..70).chain([127, 128, 255, 256, 1023, 4097]).collect();
+        for k in 10..=33 {
+            indices.extend([(1u64 << k) - 1, 1 << k, (1 << k) + 1]);
+        }
+        indices.extend([u64::from(u32::MAX), (5 << 32) + 63, u64::MAX - 1, u64::MAX]);
+        let pixels = [(0, 0), (0, 0), (1, 0), (0, 1), (255, 3), (0, 0)].map(glam::UVec2::from);
+        // A draw pattern: true = next_2d, false = next_1d (from dimension 2
+        // to past the second padding block).
+        let pattern = [false, true, false, true, false, true, true, false];
+        for layout in [SobolLayout::Global, SobolLayout::PaddedPairs] {
+            for n in [1, 3, 4, 64] {
+                for mut s in [
+                    SobolSampler::new(n, 11, layout),
+                    SobolSampler::sequence(n, 11, layout),
+                ] {
+                    for &pixel in &pixels {
+                        for &i in &indices {
+                            s.start(pixel, i);
+                            let p = s.cursor.pixel_2d;
+                            let at = |d, second| reference_value(&s, pixel, i, d, second);
+                            let film = glam::Vec2::new(at(0, false), at(1, true));
+                            assert_eq!(p, film, "{layout:?} {n} {pixel} {i}");
+                            let mut d = FIRST_FREE_DIMENSION;
+                            for &two in pattern.iter().cycle().take(48) {
+                                if two {
+                                    let v = s.next_2d();
+                                    let r = glam::Vec2::new(
+                                        reference_value(&s, pixel, i, d, false),
+                                        reference_value(&s, pixel, i, d + 1, true),
+                                    );
+                                    assert_eq!(v, r, "{layout:?} {n} {pixel} {i} 2D {d}");
+                                    d += 2;
+                                } else {
+                                    let v = s.next_1d();
+                                    let r = reference_value(&s, pixel, i, d, false);
+                                    assert_eq!(v, r, "{layout:?} {n} {pixel} {i} 1D {d}");
+                                    d += 1;
+                                }
+                            }
+                            assert!(d > 2 * SOBOL_DIMENSIONS as u32 + 2, "{d}");
+                        }
+                    }
+                }
             }
         }
     }
