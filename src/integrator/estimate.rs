@@ -109,9 +109,10 @@ pub struct LightDraw {
 
 impl LightDraw {
     /// The next three dimensions of `cx.sampler`.
+    #[inline]
     pub fn next(cx: &mut TraceContext<'_>) -> LightDraw {
-        let pick = cx.sampler.next_1d();
-        let point = cx.sampler.next_2d();
+        // `next_1d` then `next_2d`, in one call.
+        let (pick, point) = cx.sampler.next_1d_2d();
         LightDraw { pick, point }
     }
 }

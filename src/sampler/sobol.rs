@@ -569,6 +569,28 @@ impl PointSetSampler for SobolSampler {
         }
     }
 
+    /// `next_1d` then `next_2d` (dimensions d, then d + 1 and d + 2): for
+    /// the first 32 dimensions of the global layout one inline draw of
+    /// the three, otherwise the two draws.
+    #[inline]
+    fn next_1d_2d(&mut self) -> (f32, Vec2) {
+        let d = self.cursor.dimension;
+        if self.layout == SobolLayout::Global && d < SOBOL_DIMENSIONS as u32 - 2 {
+            self.cursor.dimension = d + 3;
+            let index = self.cursor.index_in_pass;
+            let (e, f) = (d + 1, d + 2);
+            let u = SobolSampler::value(self.scrambled_bits(index, d as usize, d));
+            let v = SobolSampler::pair(
+                self.scrambled_bits(index, e as usize, e),
+                self.scrambled_bits(index, f as usize, f),
+            );
+            (u, v)
+        } else {
+            let u = self.next_1d();
+            (u, self.next_2d())
+        }
+    }
+
     /// As [`SobolSampler::next_1d`], for the pair (d, d + 1).
     #[inline]
     fn next_2d(&mut self) -> Vec2 {
