@@ -81,6 +81,28 @@ pub fn unit_f32(bits: u32) -> f32 {
     (bits >> 8) as f32 * (1.0 / 16_777_216.0)
 }
 
+/// Every byte bit-reversed, built at compile time.
+const REVERSED_BYTES: [u8; 256] = {
+    let mut table = [0u8; 256];
+    let mut b = 0;
+    while b < 256 {
+        table[b] = (b as u8).reverse_bits();
+        b += 1;
+    }
+    table
+};
+
+/// `unit_f32(bits.reverse_bits())`: the value of a fraction generated
+/// bit-reversed. Only the low 24 bits of `bits` reach the value, so its
+/// three low bytes are reversed by table lookups (three independent loads
+/// instead of `reverse_bits`' chain of a byte swap and three
+/// mask-and-shift rounds: 11 instructions instead of 18 on x86-64).
+#[inline]
+pub fn unit_f32_reversed(bits: u32) -> f32 {
+    let byte = |k: u32| u32::from(REVERSED_BYTES[((bits >> (8 * k)) & 0xff) as usize]);
+    unit_f32((byte(0) << 24) | (byte(1) << 16) | (byte(2) << 8))
+}
+
 /// `(cell + jitter) / cells` in `f32`, clamped below 1: the position of a
 /// jittered sample in one of `cells` equal strata. The sum is formed in
 /// `f64`; the clamp catches the one rounding that could reach 1.0.
@@ -337,6 +359,22 @@ mod tests {
                 owen_scramble_in_reversed_order(a, key).reverse_bits(),
                 owen_scramble_reversed(a, key)
             );
+        }
+    }
+
+    #[test]
+    fn reversed_values_are_the_values_of_the_reversals() {
+        // Every low 24 bits (all that reaches the value), under several
+        // high bytes.
+        for high in [0u32, 0x01, 0x80, 0xa5, 0xff] {
+            for low in 0..1u32 << 24 {
+                let bits = (high << 24) | low;
+                assert_eq!(
+                    unit_f32_reversed(bits).to_bits(),
+                    unit_f32(bits.reverse_bits()).to_bits(),
+                    "{bits:08x}"
+                );
+            }
         }
     }
 

@@ -413,6 +413,9 @@ fn point_set_next_1d_2d<S: PointSetSampler>(s: &mut S) -> (f32, Vec2) {
 /// it never equals a pass key (`hash2(pixel key, pass)`).
 const SEQUENCE_TAG: u64 = 0x7365_7175_656e_6365;
 
+/// `word_hash(SEQUENCE_TAG)`, computed once.
+const SEQUENCE_TAG_HASH: u64 = hash::word_hash(SEQUENCE_TAG);
+
 /// Where a sampler is: pixel, sample, pass and dimension, plus the keys and
 /// values every sampler computes once per sample.
 #[derive(Clone, Debug)]
@@ -496,10 +499,19 @@ impl PassCursor {
     /// [`PassCursor::locate_in_sequence`]: a function of (seed, pixel,
     /// word) alone, so a sampler may skip this call while those stay the
     /// same.
+    /// The word of the first 2^32 samples of a sequence, by far the
+    /// most common, has its hash tabulated (one `mix64` fewer).
     #[inline]
     pub fn key_pass(&mut self, word: u64) {
         let pixel = self.pixel;
-        self.pass_key = hash::hash2(hash::pixel_key(self.seed, pixel.x, pixel.y), word);
+        let hashed = if word == SEQUENCE_TAG {
+            SEQUENCE_TAG_HASH
+        } else {
+            hash::word_hash(word)
+        };
+        // = hash2(pixel key, word)
+        let pixel_key = hash::pixel_key(self.seed, pixel.x, pixel.y);
+        self.pass_key = hash::hash2_prehashed(pixel_key, hashed);
     }
 
     /// Moves to a sample without deriving its pass (`pass_key` and

@@ -48,7 +48,7 @@ use glam::Vec2;
 
 use super::hash::{
     hash2, hash2_prehashed, owen_scramble_in_reversed_order, owen_scramble_reversed,
-    permutation_element, reverse_pair, unit_f32, word_hash,
+    permutation_element, reverse_pair, unit_f32, unit_f32_reversed, word_hash,
 };
 use super::{PassCursor, PointSetSampler};
 
@@ -437,7 +437,7 @@ impl SobolSampler {
     /// The value in `[0, 1)` of the bit-reversed scrambled coordinate `x`.
     #[inline]
     fn value(x: u32) -> f32 {
-        unit_f32(x.reverse_bits())
+        unit_f32_reversed(x)
     }
 
     /// The 2D value of the bit-reversed scrambled coordinates `x`, `y`:
