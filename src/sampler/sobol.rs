@@ -15,10 +15,15 @@
 //!
 //! Cost per value (the hot path of a QMC render): the direction numbers are
 //! stored bit-reversed, so a point comes out in the bit order the scramble
-//! works in and one bit reversal remains; the scramble key is one `mix64`
-//! of the pass key and a tabulated word per dimension; the first 32
-//! dimensions of the global layout are drawn inline without a call, and
-//! the shuffled index of a padding block is computed once per block and
+//! works in and one bit reversal remains — one 64-bit reversal for both
+//! values of a 2D draw, three byte-table lookups for a 1D value — and the
+//! points of the first 64 indices are tabulated (one load instead of a
+//! loop over the index's bits); the scramble key is one `mix64` of the
+//! pass key and a tabulated word per dimension, and the pass key is
+//! hashed once per pixel and pass; the first 32 dimensions of the global
+//! layout are drawn inline without a call (a light sample's three in one
+//! call, [`Sampler::next_1d_2d`](super::Sampler::next_1d_2d)), and the
+//! shuffled index of a padding block is computed once per block and
 //! sample (the 32 dimensions of a block share it).
 //!
 //! Two layouts of the sampler's dimensions onto Sobol' dimensions
