@@ -109,10 +109,9 @@ pub struct LightDraw {
 
 impl LightDraw {
     /// The next three dimensions of `cx.sampler`.
-    #[inline]
     pub fn next(cx: &mut TraceContext<'_>) -> LightDraw {
-        // `next_1d` then `next_2d`, in one call.
-        let (pick, point) = cx.sampler.next_1d_2d();
+        let pick = cx.sampler.next_1d();
+        let point = cx.sampler.next_2d();
         LightDraw { pick, point }
     }
 }

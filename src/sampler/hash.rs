@@ -95,8 +95,8 @@ const REVERSED_BYTES: [u8; 256] = {
 /// `unit_f32(bits.reverse_bits())`: the value of a fraction generated
 /// bit-reversed. Only the low 24 bits of `bits` reach the value, so its
 /// three low bytes are reversed by table lookups (three independent loads
-/// instead of `reverse_bits`' chain of a byte swap and three
-/// mask-and-shift rounds: 11 instructions instead of 18 on x86-64).
+/// instead of `reverse_bits`' dependent chain of a byte swap and three
+/// mask-and-shift rounds, 18 instructions on x86-64 with the final shift).
 #[inline]
 pub fn unit_f32_reversed(bits: u32) -> f32 {
     let byte = |k: u32| u32::from(REVERSED_BYTES[((bits >> (8 * k)) & 0xff) as usize]);

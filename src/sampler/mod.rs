@@ -302,38 +302,6 @@ impl Sampler {
         }
     }
 
-    /// The next 1D value and the 2D pair after it — `(next_1d(),
-    /// next_2d())`, the same values — in one call: a light sample's pick
-    /// and point. For the point-set samplers one dispatch and one
-    /// out-of-line draw instead of two (for Sobol' one draw of three
-    /// dimensions, [`SobolSampler`]).
-    #[inline]
-    pub fn next_1d_2d(&mut self) -> (f32, Vec2) {
-        match self {
-            Sampler::Independent(s) => {
-                let u = s.next_1d();
-                (u, s.next_2d())
-            }
-            _ => self.next_1d_2d_point_set(),
-        }
-    }
-
-    /// `next_1d_2d` of the samplers other than the independent one (as
-    /// [`Sampler::next_1d_point_set`]).
-    #[inline]
-    fn next_1d_2d_point_set(&mut self) -> (f32, Vec2) {
-        match self {
-            Sampler::Independent(s) => {
-                let u = s.next_1d();
-                (u, s.next_2d())
-            }
-            Sampler::Stratified(s) => point_set_next_1d_2d(s),
-            Sampler::LatinHypercube(s) => point_set_next_1d_2d(s),
-            Sampler::Sobol(s) => point_set_next_1d_2d(s),
-            Sampler::Halton(s) => point_set_next_1d_2d(s),
-        }
-    }
-
     /// `next_1d` of the samplers other than the independent one: a jump
     /// to that sampler's own out-of-line draw, so each draw's code is
     /// register-allocated alone (the QMC draw needs no stack frame).
@@ -401,12 +369,6 @@ fn point_set_next_1d<S: PointSetSampler>(s: &mut S) -> f32 {
 #[inline(never)]
 fn point_set_next_2d<S: PointSetSampler>(s: &mut S) -> Vec2 {
     s.next_2d()
-}
-
-/// [`PointSetSampler::next_1d_2d`] of one sampler, out of line.
-#[inline(never)]
-fn point_set_next_1d_2d<S: PointSetSampler>(s: &mut S) -> (f32, Vec2) {
-    s.next_1d_2d()
 }
 
 /// Tags the key of a pixel's sequence ([`PassCursor::locate_in_sequence`]) so
@@ -499,6 +461,7 @@ impl PassCursor {
     /// [`PassCursor::locate_in_sequence`]: a function of (seed, pixel,
     /// word) alone, so a sampler may skip this call while those stay the
     /// same.
+    ///
     /// The word of the first 2^32 samples of a sequence, by far the
     /// most common, has its hash tabulated (one `mix64` fewer).
     #[inline]
@@ -556,13 +519,6 @@ pub(crate) trait PointSetSampler {
         self.value_2d(d)
     }
 
-    /// `next_1d` then `next_2d` ([`Sampler::next_1d_2d`]).
-    #[inline]
-    fn next_1d_2d(&mut self) -> (f32, Vec2) {
-        let u = self.next_1d();
-        (u, self.next_2d())
-    }
-
     fn set_dimension(&mut self, dimension: u32) {
         self.cursor_mut().dimension = dimension;
     }
@@ -580,34 +536,6 @@ mod tests {
         let err = "sobol2".parse::<SamplerKind>().unwrap_err().to_string();
         assert!(err.contains("sobol2") && err.contains("qmc"), "{err}");
         assert!("".parse::<SamplerKind>().is_err());
-    }
-
-    #[test]
-    fn a_1d_2d_draw_is_a_1d_draw_then_a_2d_draw() {
-        let kinds = SamplerKind::ALL
-            .into_iter()
-            .chain([SamplerKind::Halton, SamplerKind::QmcPasses]);
-        let dims = [2, 5, 28, 29, 30, 31, 32, 33, 61, 62, 63, 64, 127, 128, 1000]
-            .into_iter()
-            .chain([u32::MAX - 2, u32::MAX - 1, u32::MAX]);
-        let dims: Vec<u32> = dims.collect();
-        for kind in kinds {
-            for n in [1, 4, 16] {
-                let mut a = Sampler::new(kind, n, 7).unwrap();
-                for (pixel, index) in [((0, 0), 0), ((3, 1), 5), ((3, 1), 63), ((9, 2), 64)] {
-                    a.start_pixel_sample(UVec2::from(pixel), index);
-                    for &d in &dims {
-                        a.set_dimension(d);
-                        let mut b = a.clone();
-                        let u = a.next_1d();
-                        let expected = (u, a.next_2d());
-                        assert_eq!(b.next_1d_2d(), expected, "{kind} {n} {index} {d}");
-                        assert_eq!(b.dimension(), a.dimension());
-                        assert_eq!(b.next_1d(), a.next_1d(), "{kind} {n} {index} {d}");
-                    }
-                }
-            }
-        }
     }
 
     #[test]

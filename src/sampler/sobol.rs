@@ -21,10 +21,9 @@
 //! loop over the index's bits); the scramble key is one `mix64` of the
 //! pass key and a tabulated word per dimension, and the pass key is
 //! hashed once per pixel and pass; the first 32 dimensions of the global
-//! layout are drawn inline without a call (a light sample's three in one
-//! call, [`Sampler::next_1d_2d`](super::Sampler::next_1d_2d)), and the
-//! shuffled index of a padding block is computed once per block and
-//! sample (the 32 dimensions of a block share it).
+//! layout are drawn inline without a call, and the shuffled index of a
+//! padding block is computed once per block and sample (the 32
+//! dimensions of a block share it).
 //!
 //! Two layouts of the sampler's dimensions onto Sobol' dimensions
 //! ([`SobolLayout`]); `qmc` uses [`SobolLayout::Global`], chosen by
@@ -571,28 +570,6 @@ impl PointSetSampler for SobolSampler {
             SobolSampler::value(self.scrambled_bits(self.cursor.index_in_pass, d as usize, d))
         } else {
             self.draw_1d(d)
-        }
-    }
-
-    /// `next_1d` then `next_2d` (dimensions d, then d + 1 and d + 2): for
-    /// the first 32 dimensions of the global layout one inline draw of
-    /// the three, otherwise the two draws.
-    #[inline]
-    fn next_1d_2d(&mut self) -> (f32, Vec2) {
-        let d = self.cursor.dimension;
-        if self.layout == SobolLayout::Global && d < SOBOL_DIMENSIONS as u32 - 2 {
-            self.cursor.dimension = d + 3;
-            let index = self.cursor.index_in_pass;
-            let (e, f) = (d + 1, d + 2);
-            let u = SobolSampler::value(self.scrambled_bits(index, d as usize, d));
-            let v = SobolSampler::pair(
-                self.scrambled_bits(index, e as usize, e),
-                self.scrambled_bits(index, f as usize, f),
-            );
-            (u, v)
-        } else {
-            let u = self.next_1d();
-            (u, self.next_2d())
         }
     }
 
