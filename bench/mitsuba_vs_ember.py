@@ -17,7 +17,10 @@ sampler) with the same thread count, in the same run, at each spp of
 
 fits ``RMSE = C * time^slope`` per renderer over the spp levels, and reports
 the time each needs to reach the same RMSE (the RMSE of each Mitsuba render
-at the largest spp, and ``--target-rmse``) and the ratio of those times.
+at the largest spp, and ``--target-rmse``) — from the fit and by log-log
+interpolation between the two spp levels around it, for every renderer
+(also when ember runs alone) — and ember's ratio of those times to each
+Mitsuba variant's (from the fits).
 
 Requirements: ``pip install mitsuba numpy`` (``scalar_rgb`` works as
 installed; ``llvm_ad_rgb`` needs LLVM, e.g. ``apt-get install -y libllvm19``).
@@ -171,6 +174,19 @@ def time_to(f, target):
     return (target / f["constant"]) ** (1.0 / f["slope"]) if f and f["slope"] < 0 else float("nan")
 
 
+def interpolated_time(rows, target):
+    """The render time at RMSE ``target`` by log-log interpolation between
+    the two spp levels whose RMSEs bracket it (NaN when none do): local,
+    where the fit spans all levels."""
+    for a, b in zip(rows, rows[1:]):
+        lo, hi = sorted((a["rmse"], b["rmse"]))
+        if lo <= target <= hi and a["rmse"] != b["rmse"]:
+            w = (math.log(target) - math.log(a["rmse"])) / (math.log(b["rmse"]) - math.log(a["rmse"]))
+            return math.exp(math.log(a["render_s"])
+                            + w * (math.log(b["render_s"]) - math.log(a["render_s"])))
+    return float("nan")
+
+
 def main():
     args = parse_args()
     spp_levels = [int(s) for s in args.spp.split(",") if s]
@@ -195,8 +211,17 @@ def main():
             print(f"  {name:22s} slope {f['slope']:+.3f}, C {f['constant']:.4f}")
     targets = [rows[-1]["rmse"] for name, rows in results.items() if name.startswith("mitsuba")]
     targets.append(args.target_rmse)
+    reach = {}
+    print("\ntime to reach each RMSE, per renderer (fit; log-log interpolation between spp levels):")
+    for target in targets:
+        for name, rows in results.items():
+            t_fit, t_interp = time_to(fits[name], target), interpolated_time(rows, target)
+            reach.setdefault(name, []).append({"rmse": target, "fit_s": t_fit,
+                                               "interpolated_s": t_interp})
+            print(f"  RMSE {target:.5f}: {name:22s} {t_fit:8.3f} s (fit), "
+                  f"{t_interp:8.3f} s (interpolated)")
     comparisons = []
-    if "ember" in fits:
+    if "ember" in fits and len(fits) > 1:
         print("\ntime to reach the same RMSE (from the fits), ember / other:")
         for target in targets:
             t_ember = time_to(fits["ember"], target)
@@ -212,7 +237,8 @@ def main():
     if args.json:
         args.json.write_text(json.dumps({"threads": args.threads, "spp": spp_levels,
                                          "ember_settings": args.ember_set, "results": results,
-                                         "fits": fits, "equal_rmse": comparisons,
+                                         "fits": fits, "time_to_rmse": reach,
+                                         "equal_rmse": comparisons,
                                          "cpu_count": os.cpu_count()}, indent=2))
         print(f"wrote {args.json}")
 
