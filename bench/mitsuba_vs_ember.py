@@ -216,8 +216,11 @@ def main():
     for target in targets:
         for name, rows in results.items():
             t_fit, t_interp = time_to(fits[name], target), interpolated_time(rows, target)
-            reach.setdefault(name, []).append({"rmse": target, "fit_s": t_fit,
-                                               "interpolated_s": t_interp})
+            # None (JSON null) where a time is not defined, not NaN.
+            reach.setdefault(name, []).append({
+                "rmse": target,
+                "fit_s": None if math.isnan(t_fit) else t_fit,
+                "interpolated_s": None if math.isnan(t_interp) else t_interp})
             print(f"  RMSE {target:.5f}: {name:22s} {t_fit:8.3f} s (fit), "
                   f"{t_interp:8.3f} s (interpolated)")
     comparisons = []
