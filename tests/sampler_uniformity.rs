@@ -249,9 +249,13 @@ fn strata_are_filled_exactly_once_per_pass() {
     }
 }
 
-/// The values of dimension `d` of the first `count` samples of a pixel.
-fn first_values(s: &mut Sampler, count: u64, d: u32, pair: Option<usize>) -> Vec<f32> {
-    values(s, 0..count, d, pair)
+/// The sampler named `name` of the support module's list.
+fn sampler_named(name: &str, n: u32, seed: u64) -> Sampler {
+    samplers(n, seed)
+        .into_iter()
+        .find(|(k, _)| *k == name)
+        .map(|(_, s)| s)
+        .unwrap_or_else(|| panic!("no sampler {name}"))
 }
 
 #[test]
@@ -261,20 +265,20 @@ fn qmc_passes_together_are_one_net() {
     // position is a (0, 6, 2)-net, as one 64-point pass would; so are the
     // first 32 (8 passes) into 32.
     for (count, m) in [(64u64, 6u32), (32, 5)] {
-        let mut qmc = samplers(4, 99).swap_remove(3).1;
+        let mut qmc = sampler_named("qmc", 4, 99);
         for d in [2, 3, 17, 31, 40, 70] {
-            let v = first_values(&mut qmc, count, d, None);
+            let v = values(&mut qmc, 0..count, d, None);
             assert!(one_per_interval(&v, count as u32), "qmc dimension {d}");
         }
-        let x = first_values(&mut qmc, count, 0, Some(0));
-        let y = first_values(&mut qmc, count, 0, Some(1));
+        let x = values(&mut qmc, 0..count, 0, Some(0));
+        let y = values(&mut qmc, 0..count, 0, Some(1));
         assert!(is_zero_net(&x, &y, m));
     }
     // Negative control: `qmc-passes` (independent passes) does not.
-    let mut replicates = samplers(4, 99).swap_remove(6).1;
+    let mut replicates = sampler_named("qmc-passes", 4, 99);
     let broken = [2, 3, 17, 31, 40, 70]
         .iter()
-        .filter(|&&d| !one_per_interval(&first_values(&mut replicates, 64, d, None), 64))
+        .filter(|&&d| !one_per_interval(&values(&mut replicates, 0..64, d, None), 64))
         .count();
     assert_eq!(broken, 6, "independent passes stratified across passes");
 }

@@ -352,13 +352,16 @@ impl Comparison {
             )
         };
         let mut out = side("A", &self.a) + &side("B", &self.b);
-        for s in [&self.a, &self.b] {
-            if s.conservative_variance {
-                out += &format!(
-                    "note: {} uses sampler {}, whose passes are one sequence: its variance overestimates the error, so |z| is too small and the test conservative (an exact test: --set sampler=qmc-passes or independent)\n",
-                    s.label, s.sampler
-                );
-            }
+        let conservative: Vec<String> = [&self.a, &self.b]
+            .into_iter()
+            .filter(|s| s.conservative_variance)
+            .map(|s| format!("{} ({})", s.label, s.sampler))
+            .collect();
+        if !conservative.is_empty() {
+            out += &format!(
+                "note: the variance across passes overestimates the error of {}, whose sampler makes a pixel's passes one sequence: |z| is too small and the test conservative (an exact test: --set sampler=qmc-passes or independent)\n",
+                conservative.join(", ")
+            );
         }
         out += &format!(
             "values compared: {}\nZ (R, G, B): {:+.2} {:+.2} {:+.2} (limit ±{})\n",

@@ -423,7 +423,7 @@ impl SobolSampler {
 
     /// Sobol' coordinate `sobol_dim` of point `index`, scrambled by the key
     /// of sampler dimension `d`, still bit-reversed (the value is
-    /// [`unit_f32`] of its reversal: [`SobolSampler::value`],
+    /// [`unit_f32`] of its reversal: [`unit_f32_reversed`],
     /// [`SobolSampler::pair`]).
     #[inline]
     fn scrambled_bits(&self, index: u32, sobol_dim: usize, d: u32) -> u32 {
@@ -435,13 +435,7 @@ impl SobolSampler {
     /// of sampler dimension `d`.
     #[inline]
     fn scrambled(&self, index: u32, sobol_dim: usize, d: u32) -> f32 {
-        SobolSampler::value(self.scrambled_bits(index, sobol_dim, d))
-    }
-
-    /// The value in `[0, 1)` of the bit-reversed scrambled coordinate `x`.
-    #[inline]
-    fn value(x: u32) -> f32 {
-        unit_f32_reversed(x)
+        unit_f32_reversed(self.scrambled_bits(index, sobol_dim, d))
     }
 
     /// The 2D value of the bit-reversed scrambled coordinates `x`, `y`:
@@ -520,7 +514,7 @@ impl PointSetSampler for SobolSampler {
     fn value_1d(&self, d: u32) -> f32 {
         match self.layout {
             SobolLayout::PaddedPairs => self.padded_1d(d),
-            SobolLayout::Global => SobolSampler::value(self.global_bits(self.global_index(d), d)),
+            SobolLayout::Global => unit_f32_reversed(self.global_bits(self.global_index(d), d)),
         }
     }
 
@@ -567,7 +561,7 @@ impl PointSetSampler for SobolSampler {
         let d = self.cursor.dimension;
         self.cursor.dimension = d.wrapping_add(1);
         if self.layout == SobolLayout::Global && d < SOBOL_DIMENSIONS as u32 {
-            SobolSampler::value(self.scrambled_bits(self.cursor.index_in_pass, d as usize, d))
+            unit_f32_reversed(self.scrambled_bits(self.cursor.index_in_pass, d as usize, d))
         } else {
             self.draw_1d(d)
         }
@@ -598,7 +592,7 @@ impl SobolSampler {
         match self.layout {
             SobolLayout::Global => {
                 let index = self.global_index_cached(d);
-                SobolSampler::value(self.global_bits(index, d))
+                unit_f32_reversed(self.global_bits(index, d))
             }
             SobolLayout::PaddedPairs => self.padded_1d(d),
         }
