@@ -18,6 +18,7 @@ pub mod error;
 pub mod film;
 pub mod geometry;
 pub mod integrator;
+pub mod lanes;
 pub mod light;
 pub mod render;
 pub mod sampler;

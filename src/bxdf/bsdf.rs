@@ -66,7 +66,7 @@
 //! Models with transmission (dielectrics) are inherently two-sided — their
 //! back is the inside of the medium — and ignore the choice.
 
-use super::{Bxdf, BxdfFlags, TransportMode};
+use super::{Bxdf, BxdfFlags, Lobe, TransportMode};
 use crate::color::Rgb;
 use crate::geometry::Frame;
 use glam::{Vec2, Vec3};
@@ -158,6 +158,25 @@ pub struct LocalBsdf<'a> {
     wo: Vec3,
     /// ωo·ng (signed; never 0).
     go: f32,
+}
+
+/// A one-lobe Lambert [`LocalBsdf`] as plain numbers
+/// ([`LocalBsdf::lambert_view`]): for a world direction `wi`,
+/// `eval_pdf` is `(f·|wi·n|, |wi·n|/π)` when `wi` is on `wo`'s side of
+/// both the shading frame (`wo_z·(wi·n) > 0`) and the geometric normal
+/// (`go·(wi·ng) > 0`), else `(0, 0)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LambertView {
+    /// ρ/π.
+    pub f: Rgb,
+    /// The frame's normal (local z).
+    pub n: Vec3,
+    /// The unit geometric normal.
+    pub ng: Vec3,
+    /// ωo·ng.
+    pub go: f32,
+    /// ωo's local z.
+    pub wo_z: f32,
 }
 
 impl<'a> Bsdf<'a> {
@@ -415,6 +434,23 @@ impl<'a> LocalBsdf<'a> {
         }
         let (f, pdf) = self.bxdf.eval_pdf(self.wo, wi_local, mode);
         (f * c, pdf)
+    }
+
+    /// What [`LocalBsdf::eval_pdf`] reads when the BxDF is one Lambert
+    /// lobe (`None` otherwise), for kernels that evaluate many receivers
+    /// at once with the same operations (`integrator::light_lanes`).
+    #[inline]
+    pub fn lambert_view(&self) -> Option<LambertView> {
+        match self.bxdf {
+            Bxdf::Lobe(Lobe::Lambert(l)) => Some(LambertView {
+                f: l.f(),
+                n: self.frame.n,
+                ng: self.ng,
+                go: self.go,
+                wo_z: self.wo.z,
+            }),
+            _ => None,
+        }
     }
 
     /// Samples ωi, `uc` and `u` as for [`Bxdf::sample`]. None where the

@@ -35,11 +35,17 @@ impl Lambert {
         self.reflectance
     }
 
+    /// ρ/π, the value on the lit side.
+    #[inline]
+    pub fn f(&self) -> Rgb {
+        self.reflectance * FRAC_1_PI
+    }
+
     /// ρ/π for `wo`, `wi` on the same side; 0 otherwise.
     #[inline]
     pub fn eval(&self, wo: Vec3, wi: Vec3, _mode: TransportMode) -> Rgb {
         if same_hemisphere(wo, wi) {
-            self.reflectance * FRAC_1_PI
+            self.f()
         } else {
             Rgb::BLACK
         }
@@ -61,7 +67,7 @@ impl Lambert {
         }
         Some(BxdfSample {
             wi,
-            f: self.reflectance * FRAC_1_PI,
+            f: self.f(),
             pdf: cosine_hemisphere_pdf(wi.z.abs()),
             flags: BxdfFlags::DIFFUSE_REFLECTION,
             eta: 1.0,
@@ -82,10 +88,7 @@ impl Lambert {
     #[inline]
     pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Rgb, f32) {
         if same_hemisphere(wo, wi) {
-            (
-                self.reflectance * FRAC_1_PI,
-                cosine_hemisphere_pdf(wi.z.abs()),
-            )
+            (self.f(), cosine_hemisphere_pdf(wi.z.abs()))
         } else {
             (Rgb::BLACK, 0.0)
         }

@@ -51,7 +51,7 @@ mod mixture;
 mod specular;
 
 pub use ashikhmin_shirley::AshikhminShirley;
-pub use bsdf::{Bsdf, BsdfSample, LocalBsdf, Sidedness};
+pub use bsdf::{Bsdf, BsdfSample, LambertView, LocalBsdf, Sidedness};
 pub use dielectric::SmoothDielectric;
 pub use fresnel::{Fresnel, Metal, fresnel_complex, fresnel_dielectric, fresnel_schlick};
 pub use lambert::Lambert;

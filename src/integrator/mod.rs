@@ -49,6 +49,7 @@
 mod debug;
 mod direct;
 mod estimate;
+mod light_lanes;
 mod light_tracer;
 mod path;
 mod simple;

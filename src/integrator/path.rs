@@ -83,13 +83,13 @@ use super::estimate::{
 };
 use super::{BatchContext, CameraBatch, Integrator, LiSample, RayKind, TraceContext};
 use crate::accel::Accel;
-use crate::bxdf::TransportMode;
+use crate::bxdf::{LocalBsdf, TransportMode};
 use crate::color::Rgb;
 use crate::film::Aovs;
 use crate::geometry::Ray;
 use crate::light::LightSampleContext;
 use crate::render::Settings;
-use crate::scene::Interaction;
+use crate::scene::{Interaction, Scene};
 
 /// The most segments a path may have (what `max_depth = inf` means).
 pub const SEGMENT_LIMIT: u32 = 1 << 16;
@@ -126,7 +126,7 @@ pub fn rr_survival(beta: Rgb, eta_scale: f32) -> f32 {
 /// call.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct PathParams {
-    mis: MisWeights,
+    pub(super) mis: MisWeights,
     /// `1 / n_l`, the weight of each light sample's contribution (derived
     /// here once rather than per vertex).
     inv_light_samples: f32,
@@ -146,6 +146,25 @@ impl PathParams {
             rr: settings.rr,
             rr_depth: settings.rr_depth,
         }
+    }
+}
+
+/// One light sample a vertex asks its driver for (module doc,
+/// "Drivers"): the vertex, its BSDF and light context, and the sample's
+/// random numbers.
+#[derive(Clone, Copy)]
+pub(super) struct LightQuery<'q, 'b> {
+    pub(super) it: &'q Interaction,
+    pub(super) bsdf: &'q LocalBsdf<'b>,
+    pub(super) ctx: &'q LightSampleContext,
+    pub(super) u: LightDraw,
+}
+
+impl LightQuery<'_, '_> {
+    /// The sample's contribution and shadow ray ([`light_sample`]).
+    #[inline]
+    pub(super) fn sample(&self, scene: &Scene, mis: &MisWeights) -> Option<ShadowTest> {
+        light_sample(scene, self.it, self.bsdf, self.ctx, mis, self.u)
     }
 }
 
@@ -224,8 +243,10 @@ impl PathState {
     /// The first half of a vertex: `hit` is what [`PathState::ray`] found
     /// (`None`: it escaped). Adds the emission (or environment) it finds;
     /// then, if another segment is allowed and the surface scatters, draws
-    /// the vertex's light samples, handing each [`ShadowTest`] to `shadow`
-    /// with the sum [`PathState::nee`] it belongs to, and the BSDF sample
+    /// the vertex's light samples, handing each [`LightQuery`] to `light`
+    /// with the sum [`PathState::nee`] it belongs to (the driver adds
+    /// what [`LightQuery::sample`] gives once its shadow ray is traced,
+    /// black included), and the BSDF sample
     /// that continues the path (into [`PathState::ray`]). Returns whether
     /// the vertex waits for [`PathState::finish_vertex`] (false: the path
     /// has ended).
@@ -235,7 +256,7 @@ impl PathState {
         hit: Option<&Interaction>,
         cx: &mut TraceContext<'_>,
         params: &PathParams,
-        mut shadow: impl FnMut(&mut TraceContext<'_>, &mut Rgb, ShadowTest),
+        mut light: impl FnMut(&mut TraceContext<'_>, &mut Rgb, LightQuery<'_, '_>),
     ) -> bool {
         let mis = &params.mis;
         self.segments += 1;
@@ -270,9 +291,13 @@ impl PathState {
         for _ in 0..mis.n_light {
             let u = LightDraw::next(cx);
             if bsdf.has_non_specular() {
-                if let Some(test) = light_sample(cx.scene, it, bsdf, &ctx, mis, u) {
-                    shadow(cx, &mut self.nee, test);
-                }
+                let query = LightQuery {
+                    it,
+                    bsdf,
+                    ctx: &ctx,
+                    u,
+                };
+                light(cx, &mut self.nee, query);
             }
         }
         // The BSDF sample that continues the path.
@@ -345,8 +370,10 @@ impl Integrator for PathTracer {
         let mut path = PathState::new(*camera_ray);
         loop {
             let hit = cx.intersect(&path.ray, path.ray_kind());
-            let pending = path.shade(hit.as_ref(), cx, &params, |cx, nee, test| {
-                *nee += test.visible(cx.occluded(&test.ray));
+            let pending = path.shade(hit.as_ref(), cx, &params, |cx, nee, query| {
+                if let Some(test) = query.sample(cx.scene, &params.mis) {
+                    *nee += test.visible(cx.occluded(&test.ray));
+                }
             });
             if !pending || !path.finish_vertex(&params) {
                 break;

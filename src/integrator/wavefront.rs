@@ -33,6 +33,7 @@
 
 use std::cell::RefCell;
 
+use super::light_lanes::{self, LightLanes, Route};
 use super::path::{PathParams, PathState};
 use super::{BatchContext, CameraBatch, RayKind};
 use crate::accel::{Coherence, Hit};
@@ -56,6 +57,8 @@ struct Buffers {
     tests: Vec<(u32, Rgb)>,
     shadow_rays: Vec<Ray>,
     occluded: Vec<bool>,
+    /// Light samples finished several at a time (`light_lanes`).
+    lanes: LightLanes,
 }
 
 thread_local! {
@@ -78,6 +81,7 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
         tests,
         shadow_rays,
         occluded,
+        lanes: queued,
     } = b;
     let lanes = batch.len();
     paths.clear();
@@ -116,9 +120,19 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
             let (ray, hit) = (&rays[k], &hits[k]);
             let it = hit.is_hit().then(|| scene.hit_interaction(ray, hit));
             let mut tcx = cx.sample(&mut samplers[i], pixels[i]);
-            let pending = paths[i].shade(it.as_ref(), &mut tcx, &params, |_, _, test| {
-                tests.push((lane, test.contribution));
-                shadow_rays.push(test.ray);
+            let pending = paths[i].shade(it.as_ref(), &mut tcx, &params, |cx, _, query| {
+                match light_lanes::route(cx.scene, &query, &params.mis) {
+                    Route::Lanes(view, pmf, draw) => {
+                        queued.push(lane, query.it, &view, pmf, &draw);
+                    }
+                    Route::Nothing => {}
+                    Route::Scalar => {
+                        if let Some(test) = query.sample(cx.scene, &params.mis) {
+                            tests.push((lane, test.contribution));
+                            shadow_rays.push(test.ray);
+                        }
+                    }
+                }
             });
             if pending {
                 live[kept] = lane;
@@ -126,6 +140,16 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
             }
         }
         live.truncate(kept);
+        // 2b. Finish the queued light samples, queueing their shadow rays
+        // after the others' (with one light sample per vertex, as
+        // `light_lanes::route` requires, a path's sum has one term).
+        if !queued.is_empty() {
+            queued.resolve(&params.mis, |lane, contribution, ray| {
+                tests.push((lane, contribution));
+                shadow_rays.push(ray);
+            });
+            queued.clear();
+        }
         // 3. Resolve the shadow rays.
         if !tests.is_empty() {
             let m = tests.len();

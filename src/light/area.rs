@@ -101,6 +101,39 @@ pub struct AreaLight {
     geom_id: u32,
 }
 
+/// [`AreaLight::lane_draw`]'s answer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AreaLaneDraw {
+    /// `sample_li` gives no sample (black radiance, no area).
+    Nothing,
+    /// Not the area strategy: only `sample_li` itself computes it.
+    Scalar,
+    /// The triangle is chosen; the rest is [`AreaTriangleDraw`]'s.
+    Ready(AreaTriangleDraw),
+}
+
+/// An area-strategy sample after the triangle's pick: `sample_li` goes on
+/// with a uniform point `sample_uniform_triangle(u)` of `v`, the direction
+/// to it, cos θ_l = −n·wi, the density r²·(1/A)/|cos θ_l| (f64 from `area`
+/// where that is not a normal float) and the radiance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AreaTriangleDraw {
+    /// The triangle's vertices.
+    pub v: [Vec3; 3],
+    /// Its unit front normal.
+    pub n: Vec3,
+    /// The point's 2D sample, its first value remapped by the pick.
+    pub u: Vec2,
+    /// The light's 1/A (0 when not a normal f32).
+    pub inv_area: f32,
+    /// The light's area A.
+    pub area: f64,
+    /// Whether the back emits too.
+    pub two_sided: bool,
+    /// L.
+    pub radiance: Rgb,
+}
+
 /// A receiver's view of a point on the emitter: unit direction `wi`
 /// toward it, distance and its square, and cos θ_l = −n·wi (positive on
 /// the front side).
@@ -161,7 +194,7 @@ fn area_pdf_f64(o: Vec3, p: Vec3, abs_cos: f32, a: f64) -> f64 {
 /// [`area_pdf_f64`] as a finite f32 (0 otherwise): the fallback of
 /// [`solid_angle_pdf`].
 #[cold]
-fn area_pdf_f64_as_f32(o: Vec3, p: Vec3, abs_cos: f32, a: f64) -> f32 {
+pub fn area_pdf_f64_as_f32(o: Vec3, p: Vec3, abs_cos: f32, a: f64) -> f32 {
     let pdf = area_pdf_f64(o, p, abs_cos, a) as f32;
     if pdf.is_finite() { pdf } else { 0.0 }
 }
@@ -308,6 +341,33 @@ impl AreaLight {
                 if pdf.is_finite() { pdf } else { 0.0 }
             }
         }
+    }
+
+    /// The first steps of [`AreaLight::sample_li`] for the area strategy
+    /// — the radiance test and the triangle's alias pick — with what the
+    /// rest reads, so that a kernel can finish many samples at once with
+    /// the same operations (`integrator::light_lanes`).
+    #[inline]
+    pub fn lane_draw(&self, u: Vec2) -> AreaLaneDraw {
+        if self.sampling != AreaSampling::Area {
+            return AreaLaneDraw::Scalar;
+        }
+        if self.radiance.is_black() {
+            return AreaLaneDraw::Nothing;
+        }
+        let Some(pick) = self.by_area.sample(u.x) else {
+            return AreaLaneDraw::Nothing;
+        };
+        let t = &self.triangles[pick.index];
+        AreaLaneDraw::Ready(AreaTriangleDraw {
+            v: t.v,
+            n: t.n,
+            u: Vec2::new(pick.u_remapped, u.y),
+            inv_area: self.inv_area,
+            area: self.area,
+            two_sided: self.two_sided,
+            radiance: self.radiance,
+        })
     }
 
     pub(super) fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightLiSample> {

@@ -80,7 +80,10 @@ mod sphere;
 mod spherical_triangle;
 mod spot;
 
-pub use area::{AreaLight, AreaLightParams, AreaSampling, rectangle_mesh};
+pub use area::{
+    AreaLaneDraw, AreaLight, AreaLightParams, AreaSampling, AreaTriangleDraw, area_pdf_f64_as_f32,
+    rectangle_mesh,
+};
 pub use directional::{DirectionalLight, DirectionalLightParams};
 pub use equirect::{direction_to_uv, uv_to_direction};
 pub use error::LightError;

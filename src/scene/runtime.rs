@@ -130,6 +130,14 @@ impl Interaction {
         }
     }
 
+    /// The precomputed origin of rays leaving on `wo`'s side, and whether
+    /// it lies on the side opposite `hit.ng` (what
+    /// [`Interaction::spawn_ray`] uses when `w·hit.ng < 0` equals it).
+    #[inline]
+    pub fn spawn_origin(&self) -> (Vec3, bool) {
+        (self.origin, self.origin_below)
+    }
+
     /// A ray leaving the surface along `w`.
     #[inline]
     pub fn spawn_ray(&self, w: Vec3) -> Ray {

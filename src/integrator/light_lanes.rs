@@ -1,0 +1,335 @@
+//! Next-event estimation eight samples at a time, for the batched path
+//! tracer's most common light sample: an area light with the area
+//! strategy seen from a one-lobe Lambert surface.
+//!
+//! [`super::estimate::light_sample`] runs one sample as one dependent chain
+//! (the point on the triangle, its distance, the density's division, the
+//! BSDF, the MIS weight's f64 division, the two offset ends of the shadow
+//! ray), lane after lane. Here the batched driver queues such samples
+//! after their light and triangle are picked (the scalar part: alias
+//! tables are lookups), and [`LightLanes::resolve`] finishes them with the
+//! [`crate::lanes`] types, so that each operation serves eight samples
+//! (SIMD) and the chains of eight samples overlap. Every lane performs
+//! `light_sample`'s IEEE operations in its order, each of its branches a
+//! select, so each sample gets the same contribution and shadow ray bit
+//! for bit (`tests/render_batches.rs` compares whole images with the
+//! scalar driver; the unit test below compares samples). Two rare branches
+//! are finished per lane in scalar code between the vector steps, exactly
+//! as `light_sample` does them: a density that is not a normal f32
+//! (recomputed in f64), and a shadow ray leaving on the other side of the
+//! surface than the vertex's precomputed origin.
+
+use glam::Vec3;
+
+use super::estimate::MisWeights;
+use super::path::LightQuery;
+use crate::bxdf::LambertView;
+use crate::color::Rgb;
+use crate::geometry::Ray;
+use crate::geometry::float::gamma;
+use crate::geometry::spawn::{SHADOW_EPSILON, offset_ray_origin};
+use crate::lanes::{D8, F8, LANES, M8, V8};
+use crate::light::{AreaLaneDraw, AreaTriangleDraw, Light, area_pdf_f64_as_f32};
+use crate::render::Strategy;
+use crate::scene::{Interaction, Scene};
+
+/// Where a light sample is computed ([`route`]).
+pub(super) enum Route {
+    /// Queued for [`LightLanes`]: the BSDF, the chosen light's
+    /// probability and the triangle draw.
+    Lanes(LambertView, f32, AreaTriangleDraw),
+    /// `light_sample` gives nothing (no light, or no triangle).
+    Nothing,
+    /// Anything else: `light_sample` itself, at once.
+    Scalar,
+}
+
+/// How `query`'s light sample is computed: by [`LightLanes`] for a
+/// one-lobe Lambert BSDF and an area light with the area strategy under a
+/// strategy that samples lights with one sample per vertex, by
+/// `light_sample` otherwise. Picks the
+/// light and its triangle as `light_sample` does (the same draws).
+#[inline]
+pub(super) fn route(scene: &Scene, query: &LightQuery<'_, '_>, mis: &MisWeights) -> Route {
+    if !mis.samples_area_lights() || mis.n_light != 1 {
+        return Route::Scalar;
+    }
+    let Some(view) = query.bsdf.lambert_view() else {
+        return Route::Scalar;
+    };
+    let Some((chosen, light)) = scene.lights.sample(query.u.pick) else {
+        return Route::Nothing;
+    };
+    let Light::Area(area) = light else {
+        return Route::Scalar;
+    };
+    match area.lane_draw(query.u.point) {
+        AreaLaneDraw::Ready(draw) => Route::Lanes(view, chosen.pmf, draw),
+        AreaLaneDraw::Nothing => Route::Nothing,
+        AreaLaneDraw::Scalar => Route::Scalar,
+    }
+}
+
+/// Eight queued samples' inputs, one lane each.
+#[derive(Clone, Copy, Debug, Default)]
+struct Chunk {
+    /// The receiver: `hit.p`, `hit.p_error`, `hit.ng`.
+    p: V8,
+    p_error: V8,
+    hit_ng: V8,
+    /// Its precomputed spawn origin and that origin's side of `hit.ng`.
+    origin: V8,
+    origin_below: M8,
+    /// Its BSDF ([`LambertView`]): ρ/π as xyz = rgb, the frame normal,
+    /// the geometric normal, ωo·ng and ωo's local z.
+    f: V8,
+    n: V8,
+    ng: V8,
+    go: F8,
+    wo_z: F8,
+    /// The light's triangle, its front normal, and the point's 2D sample.
+    v0: V8,
+    v1: V8,
+    v2: V8,
+    light_n: V8,
+    u0: F8,
+    u1: F8,
+    /// The light's 1/A, two-sidedness, radiance (xyz = rgb), and the
+    /// probability that the light was chosen.
+    inv_area: F8,
+    two_sided: M8,
+    radiance: V8,
+    pmf: F8,
+}
+
+/// What a lane needs only in its scalar steps.
+#[derive(Clone, Copy, Debug)]
+struct LaneExtra {
+    /// The caller's lane.
+    lane: u32,
+    /// The light's area (the f64 density).
+    area: f64,
+}
+
+/// A queue of light samples waiting for [`LightLanes::resolve`]; reused
+/// batch after batch (the buffers keep their capacity).
+#[derive(Debug, Default)]
+pub(super) struct LightLanes {
+    chunks: Vec<Chunk>,
+    extra: Vec<LaneExtra>,
+}
+
+/// The finished lanes of one chunk.
+struct Finished {
+    /// Lanes with a sample that carries light.
+    ok: M8,
+    /// `w_l f|cos| L / p_l` (xyz = rgb).
+    contribution: V8,
+    /// The shadow ray's origin and direction (`tnear` 0,
+    /// `tfar` 1 − [`SHADOW_EPSILON`]).
+    o: V8,
+    d: V8,
+}
+
+impl LightLanes {
+    /// Empties the queue.
+    pub(super) fn clear(&mut self) {
+        self.chunks.clear();
+        self.extra.clear();
+    }
+
+    /// Whether nothing is queued.
+    pub(super) fn is_empty(&self) -> bool {
+        self.extra.is_empty()
+    }
+
+    /// Queues the light sample of lane `lane` at `it` (BSDF `bsdf`, light
+    /// chosen with probability `pmf`, triangle and point drawn as `draw`).
+    pub(super) fn push(
+        &mut self,
+        lane: u32,
+        it: &Interaction,
+        bsdf: &LambertView,
+        pmf: f32,
+        draw: &AreaTriangleDraw,
+    ) {
+        let k = self.extra.len();
+        let i = k % LANES;
+        if i == 0 {
+            self.chunks.push(Chunk::default());
+        }
+        let c = self.chunks.last_mut().expect("a chunk was pushed");
+        let (origin, below) = it.spawn_origin();
+        c.p.set(i, it.hit.p);
+        c.p_error.set(i, it.hit.p_error);
+        c.hit_ng.set(i, it.hit.ng);
+        c.origin.set(i, origin);
+        c.origin_below.set(i, below);
+        c.f.set(i, Vec3::new(bsdf.f.r, bsdf.f.g, bsdf.f.b));
+        c.n.set(i, bsdf.n);
+        c.ng.set(i, bsdf.ng);
+        c.go.0[i] = bsdf.go;
+        c.wo_z.0[i] = bsdf.wo_z;
+        c.v0.set(i, draw.v[0]);
+        c.v1.set(i, draw.v[1]);
+        c.v2.set(i, draw.v[2]);
+        c.light_n.set(i, draw.n);
+        c.u0.0[i] = draw.u.x;
+        c.u1.0[i] = draw.u.y;
+        c.inv_area.0[i] = draw.inv_area;
+        c.two_sided.set(i, draw.two_sided);
+        let l = draw.radiance;
+        c.radiance.set(i, Vec3::new(l.r, l.g, l.b));
+        c.pmf.0[i] = pmf;
+        self.extra.push(LaneExtra {
+            lane,
+            area: draw.area,
+        });
+    }
+
+    /// Finishes every queued sample, in queue order: `emit(lane,
+    /// contribution, shadow ray)` for each that carries light, what
+    /// `light_sample` gives (it gives `None` for the others).
+    pub(super) fn resolve(&self, mis: &MisWeights, mut emit: impl FnMut(u32, Rgb, Ray)) {
+        for (c, extra) in self.chunks.iter().zip(self.extra.chunks(LANES)) {
+            let done = finish(c, extra, mis);
+            for (i, e) in extra.iter().enumerate() {
+                if done.ok.get(i) {
+                    let l = done.contribution.get(i);
+                    let ray = Ray::segment(done.o.get(i), done.d.get(i), 0.0, 1.0 - SHADOW_EPSILON);
+                    emit(e.lane, Rgb::new(l.x, l.y, l.z), ray);
+                }
+            }
+        }
+    }
+}
+
+/// `light_sample` for the lanes of `c` (module doc); `extra` has one entry
+/// per queued lane (lanes past it are padding, their results unused).
+#[inline(never)]
+fn finish(c: &Chunk, extra: &[LaneExtra], mis: &MisWeights) -> Finished {
+    let zero = F8::splat(0.0);
+    let one = F8::splat(1.0);
+    // The point: `sample_uniform_triangle` (Heitz's fold), then
+    // `point_at`'s sum and error bound.
+    let fold = c.u0.lt(c.u1);
+    let half_u0 = F8::splat(0.5) * c.u0;
+    let half_u1 = F8::splat(0.5) * c.u1;
+    let b0 = F8::select(fold, half_u0, c.u0 - half_u1);
+    let b1 = F8::select(fold, c.u1 - half_u0, half_u1);
+    let rest = one - b0 - b1;
+    let b2 = F8::select(rest.gt(zero), rest, zero);
+    let (w0, w1, w2) = (c.v0.scale(b0), c.v1.scale(b1), c.v2.scale(b2));
+    let p = w0 + w1 + w2;
+    let g6 = F8::splat(gamma(6));
+    let abs_sum = w0.abs() + w1.abs() + w2.abs();
+    let p_error = V8::new(g6 * abs_sum.x, g6 * abs_sum.y, g6 * abs_sum.z);
+    // `toward`: direction, distance, cos θ_l, and the side test.
+    let to_light = p - c.p;
+    let dist2 = to_light.dot(to_light);
+    let mut ok = dist2.is_positive_finite();
+    let distance = dist2.sqrt();
+    let wi = to_light.scale(one / distance);
+    let cos_l = -c.light_n.dot(wi);
+    ok = ok & !cos_l.eq(zero) & (c.two_sided | cos_l.gt(zero));
+    // The density r²·(1/A)/|cos θ_l|, in f64 where not a normal float.
+    let abs_cos = cos_l.abs();
+    let mut pdf = dist2 * c.inv_area / abs_cos;
+    let redo = ok & !(pdf.is_normal() & dist2.is_normal());
+    if redo.any() {
+        for (i, e) in extra.iter().enumerate() {
+            if redo.get(i) {
+                pdf.0[i] = area_pdf_f64_as_f32(c.p.get(i), p.get(i), abs_cos.0[i], e.area);
+            }
+        }
+    }
+    ok = ok & pdf.gt(zero);
+    // The receiver-side normal, ±n by the sign of cos θ_l.
+    let light_n = c.light_n.scale(one.copysign(cos_l));
+    // `LocalBsdf::eval_pdf` of the Lambert lobe.
+    let wz = wi.dot(c.n);
+    let gi = wi.dot(c.ng);
+    let sides_agree = !(c.go * gi).gt(zero).ne((c.wo_z * wz).gt(zero));
+    let lit = !gi.eq(zero) & !wz.eq(zero) & gi.is_finite() & sides_agree & (c.wo_z * wz).gt(zero);
+    let cos_i = wz.abs();
+    let f = c.f.scale(cos_i);
+    let p_b = F8::select(lit, cos_i * F8::splat(std::f32::consts::FRAC_1_PI), zero);
+    let p_l = c.pmf * pdf;
+    let black = f.x.eq(zero) & f.y.eq(zero) & f.z.eq(zero);
+    ok = ok & lit & !black & p_l.gt(zero);
+    // The MIS weight (`MisWeights::light`; the f64 two-strategy form).
+    let w = match mis.strategy {
+        Strategy::Light => one,
+        Strategy::Bsdf => zero,
+        Strategy::Balance | Strategy::Power => {
+            // Each term is n·p, or 0 for n = 0 or p ≤ 0: p_l > 0 in the
+            // lanes that count, and p_b ≥ 0 (0 where unlit), so n_b·p_b is
+            // that term.
+            let fl = D8::splat(f64::from(mis.n_light)) * p_l.to_f64();
+            let gb = if mis.n_bsdf == 0 {
+                D8::splat(0.0)
+            } else {
+                D8::splat(f64::from(mis.n_bsdf)) * p_b.to_f64()
+            };
+            if mis.strategy == Strategy::Power {
+                ((fl * fl) / (fl * fl + gb * gb)).to_f32()
+            } else {
+                (fl / (fl + gb)).to_f32()
+            }
+        }
+    };
+    ok = ok & !w.eq(zero);
+    let scale = w / p_l;
+    let contribution = V8::new(
+        f.x * c.radiance.x * scale,
+        f.y * c.radiance.y * scale,
+        f.z * c.radiance.z * scale,
+    );
+    // The shadow ray (`Interaction::shadow_ray`): from the vertex's origin
+    // when the point is on its side, else offset anew (rare: scalar).
+    let below = to_light.dot(c.hit_ng).lt(zero);
+    let mut o = c.origin;
+    let other_side = ok & below.ne(c.origin_below);
+    if other_side.any() {
+        for i in 0..extra.len() {
+            if other_side.get(i) {
+                let origin = offset_ray_origin(
+                    c.p.get(i),
+                    c.p_error.get(i),
+                    c.hit_ng.get(i),
+                    to_light.get(i),
+                );
+                o.set(i, origin);
+            }
+        }
+    }
+    // The far end, offset off the light toward the origin
+    // (`offset_ray_origin` with the side given by (o − p)·n).
+    let d_off = light_n.abs().dot(p_error);
+    let back = (o - p).dot(light_n).lt(zero);
+    let side = V8::select(back, -light_n, light_n);
+    let po = p + side.scale(d_off);
+    let target = V8::new(
+        step_away(po.x, side.x),
+        step_away(po.y, side.y),
+        step_away(po.z, side.z),
+    );
+    Finished {
+        ok,
+        contribution,
+        o,
+        d: target - o,
+    }
+}
+
+/// One float step of `x` in the direction of `side`'s sign (none for 0):
+/// the last step of `offset_ray_origin`.
+#[inline(always)]
+fn step_away(x: F8, side: F8) -> F8 {
+    let zero = F8::splat(0.0);
+    F8::select(
+        side.gt(zero),
+        x.next_up(),
+        F8::select(side.lt(zero), x.next_down(), x),
+    )
+}
