@@ -353,6 +353,14 @@ lane_ops!(D8, Div, div, /);
 lane_ops!(M8, BitAnd, bitand, &);
 lane_ops!(M8, BitOr, bitor, |);
 
+impl From<f32> for F8 {
+    /// Every lane `x` (for code generic over `f32` and `F8`).
+    #[inline(always)]
+    fn from(x: f32) -> F8 {
+        F8::splat(x)
+    }
+}
+
 impl Neg for F8 {
     type Output = F8;
     #[inline(always)]

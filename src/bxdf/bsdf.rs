@@ -164,12 +164,17 @@ pub struct LocalBsdf<'a> {
 /// ([`LocalBsdf::lambert_view`]): for a world direction `wi`,
 /// `eval_pdf` is `(f·|wi·n|, |wi·n|/π)` when `wi` is on `wo`'s side of
 /// both the shading frame (`wo_z·(wi·n) > 0`) and the geometric normal
-/// (`go·(wi·ng) > 0`), else `(0, 0)`.
+/// (`go·(wi·ng) > 0`), else `(0, 0)`; `sample` draws a cosine-weighted
+/// local direction on `wo_z`'s side and maps it with `(s, t, n)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LambertView {
     /// ρ/π.
     pub f: Rgb,
-    /// The frame's normal (local z).
+    /// The frame's first tangent (local x).
+    pub s: Vec3,
+    /// Its second tangent (local y).
+    pub t: Vec3,
+    /// Its normal (local z).
     pub n: Vec3,
     /// The unit geometric normal.
     pub ng: Vec3,
@@ -444,6 +449,8 @@ impl<'a> LocalBsdf<'a> {
         match self.bxdf {
             Bxdf::Lobe(Lobe::Lambert(l)) => Some(LambertView {
                 f: l.f(),
+                s: self.frame.s,
+                t: self.frame.t,
                 n: self.frame.n,
                 ng: self.ng,
                 go: self.go,

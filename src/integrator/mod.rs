@@ -49,10 +49,10 @@
 mod debug;
 mod direct;
 mod estimate;
-mod light_lanes;
 mod light_tracer;
 mod path;
 mod simple;
+mod vertex_lanes;
 mod wavefront;
 
 use glam::{UVec2, Vec2};

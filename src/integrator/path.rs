@@ -83,13 +83,14 @@ use super::estimate::{
 };
 use super::{BatchContext, CameraBatch, Integrator, LiSample, RayKind, TraceContext};
 use crate::accel::Accel;
-use crate::bxdf::{LocalBsdf, TransportMode};
+use crate::bxdf::{BsdfSample, LocalBsdf, TransportMode};
 use crate::color::Rgb;
 use crate::film::Aovs;
 use crate::geometry::Ray;
 use crate::light::LightSampleContext;
 use crate::render::Settings;
 use crate::scene::{Interaction, Scene};
+use glam::Vec2;
 
 /// The most segments a path may have (what `max_depth = inf` means).
 pub const SEGMENT_LIMIT: u32 = 1 << 16;
@@ -168,6 +169,63 @@ impl LightQuery<'_, '_> {
     }
 }
 
+/// The BSDF sample a vertex asks its driver for: the vertex, its BSDF and
+/// the sample's random numbers.
+#[derive(Clone, Copy)]
+pub(super) struct ScatterQuery<'q, 'b> {
+    pub(super) it: &'q Interaction,
+    pub(super) bsdf: &'q LocalBsdf<'b>,
+    pub(super) uc: f32,
+    pub(super) u: Vec2,
+}
+
+impl ScatterQuery<'_, '_> {
+    /// The BSDF sample ([`LocalBsdf::sample`], radiance mode).
+    #[inline]
+    pub(super) fn sample(&self) -> Option<BsdfSample> {
+        self.bsdf.sample(self.uc, self.u, TransportMode::Radiance)
+    }
+}
+
+/// A driver's answer to a [`ScatterQuery`].
+pub(super) enum Scattered {
+    /// The sample (`None`: the BSDF gave none).
+    Now(Option<BsdfSample>),
+    /// The driver computes it later, and then calls
+    /// [`PathState::scattered_later`] before [`PathState::finish_vertex`].
+    /// Only for a non-delta reflection (every sample it can give).
+    Later,
+}
+
+/// How a driver answers the queries of [`PathState::shade`].
+pub(super) trait VertexDriver {
+    /// Adds the light sample `query` to the vertex's sum `nee` (black
+    /// included) once its shadow ray is traced — at once or later, but
+    /// before [`PathState::finish_vertex`].
+    fn light(&mut self, cx: &mut TraceContext<'_>, nee: &mut Rgb, query: LightQuery<'_, '_>);
+
+    /// The BSDF sample `query`, now or later.
+    fn scatter(&mut self, cx: &mut TraceContext<'_>, query: ScatterQuery<'_, '_>) -> Scattered;
+}
+
+/// The scalar driver's answers: everything at once, each shadow ray
+/// traced as it is asked for.
+struct AtOnce<'m>(&'m MisWeights);
+
+impl VertexDriver for AtOnce<'_> {
+    #[inline]
+    fn light(&mut self, cx: &mut TraceContext<'_>, nee: &mut Rgb, query: LightQuery<'_, '_>) {
+        if let Some(test) = query.sample(cx.scene, self.0) {
+            *nee += test.visible(cx.occluded(&test.ray));
+        }
+    }
+
+    #[inline]
+    fn scatter(&mut self, _: &mut TraceContext<'_>, query: ScatterQuery<'_, '_>) -> Scattered {
+        Scattered::Now(query.sample())
+    }
+}
+
 /// The BSDF sample that continues a path, kept from [`PathState::shade`]
 /// until [`PathState::finish_vertex`] applies it.
 #[derive(Clone, Copy, Debug)]
@@ -243,11 +301,12 @@ impl PathState {
     /// The first half of a vertex: `hit` is what [`PathState::ray`] found
     /// (`None`: it escaped). Adds the emission (or environment) it finds;
     /// then, if another segment is allowed and the surface scatters, draws
-    /// the vertex's light samples, handing each [`LightQuery`] to `light`
-    /// with the sum [`PathState::nee`] it belongs to (the driver adds
-    /// what [`LightQuery::sample`] gives once its shadow ray is traced,
-    /// black included), and the BSDF sample
-    /// that continues the path (into [`PathState::ray`]). Returns whether
+    /// the vertex's light samples, handing each [`LightQuery`] to
+    /// `driver` with the sum [`PathState::nee`] it belongs to (the driver
+    /// adds what [`LightQuery::sample`] gives once its shadow ray is
+    /// traced, black included), and the BSDF sample that continues the
+    /// path (into [`PathState::ray`]; a [`ScatterQuery`], which `driver`
+    /// answers at once or later). Returns whether
     /// the vertex waits for [`PathState::finish_vertex`] (false: the path
     /// has ended).
     #[inline]
@@ -256,7 +315,7 @@ impl PathState {
         hit: Option<&Interaction>,
         cx: &mut TraceContext<'_>,
         params: &PathParams,
-        mut light: impl FnMut(&mut TraceContext<'_>, &mut Rgb, LightQuery<'_, '_>),
+        driver: &mut impl VertexDriver,
     ) -> bool {
         let mis = &params.mis;
         self.segments += 1;
@@ -297,16 +356,33 @@ impl PathState {
                     ctx: &ctx,
                     u,
                 };
-                light(cx, &mut self.nee, query);
+                driver.light(cx, &mut self.nee, query);
             }
         }
         // The BSDF sample that continues the path.
         let uc = cx.sampler.next_1d();
         let u = cx.sampler.next_2d();
         let u_rr = cx.sampler.next_1d();
-        let Some(bs) = bsdf.sample(uc, u, TransportMode::Radiance) else {
-            self.scatter = None;
-            return true;
+        let query = ScatterQuery { it, bsdf, uc, u };
+        let bs = match driver.scatter(cx, query) {
+            Scattered::Now(Some(bs)) => bs,
+            Scattered::Now(None) => {
+                self.scatter = None;
+                return true;
+            }
+            Scattered::Later => {
+                // What `scattered_later` completes: a non-delta reflection.
+                self.prev = Some(Previous {
+                    ctx,
+                    p_b: Some(0.0),
+                });
+                self.scatter = Some(Scatter {
+                    weight: Rgb::BLACK,
+                    eta_squared: None,
+                    u_rr,
+                });
+                return true;
+            }
         };
         // Only read if the path goes on.
         self.prev = Some(Previous {
@@ -320,6 +396,22 @@ impl PathState {
             u_rr,
         });
         true
+    }
+
+    /// Completes a vertex whose BSDF sample the driver computed later
+    /// ([`Scattered::Later`]): `sample` is the continuation ray, the
+    /// weight `f|cos|/p` and the density p of a non-delta reflection, or
+    /// `None` where the BSDF gave no sample — what `shade` would have set.
+    #[inline]
+    pub(super) fn scattered_later(&mut self, sample: Option<(Ray, Rgb, f32)>) {
+        match (sample, &mut self.prev, &mut self.scatter) {
+            (Some((ray, weight, pdf)), Some(prev), Some(scatter)) => {
+                self.ray = ray;
+                prev.p_b = Some(pdf);
+                scatter.weight = weight;
+            }
+            _ => self.scatter = None,
+        }
     }
 
     /// The second half of a vertex, once every shadow ray `shade` handed
@@ -370,11 +462,7 @@ impl Integrator for PathTracer {
         let mut path = PathState::new(*camera_ray);
         loop {
             let hit = cx.intersect(&path.ray, path.ray_kind());
-            let pending = path.shade(hit.as_ref(), cx, &params, |cx, nee, query| {
-                if let Some(test) = query.sample(cx.scene, &params.mis) {
-                    *nee += test.visible(cx.occluded(&test.ray));
-                }
-            });
+            let pending = path.shade(hit.as_ref(), cx, &params, &mut AtOnce(&params.mis));
             if !pending || !path.finish_vertex(&params) {
                 break;
             }

@@ -33,8 +33,10 @@
 
 use std::cell::RefCell;
 
-use super::light_lanes::{self, LightLanes, Route};
-use super::path::{PathParams, PathState};
+use super::TraceContext;
+use super::estimate::MisWeights;
+use super::path::{LightQuery, PathParams, PathState, ScatterQuery, Scattered, VertexDriver};
+use super::vertex_lanes::{self, Route, VertexLanes};
 use super::{BatchContext, CameraBatch, RayKind};
 use crate::accel::{Coherence, Hit};
 use crate::color::Rgb;
@@ -57,8 +59,51 @@ struct Buffers {
     tests: Vec<(u32, Rgb)>,
     shadow_rays: Vec<Ray>,
     occluded: Vec<bool>,
-    /// Light samples finished several at a time (`light_lanes`).
-    lanes: LightLanes,
+    /// Lambert vertices finished several at a time (`vertex_lanes`).
+    lanes: VertexLanes,
+}
+
+/// The batched driver's answers to one vertex's queries: light samples
+/// queued as shadow tests, Lambert vertices queued whole (their light
+/// sample, if `vertex_lanes::route` takes it, with their BSDF sample) for
+/// `VertexLanes::resolve`, anything else computed at once.
+struct Batched<'b> {
+    mis: &'b MisWeights,
+    lane: u32,
+    tests: &'b mut Vec<(u32, Rgb)>,
+    shadow_rays: &'b mut Vec<Ray>,
+    queued: &'b mut VertexLanes,
+    /// The vertex's light sample, routed to the lanes, until its BSDF
+    /// sample (asked next) queues the vertex.
+    light: Option<(f32, crate::light::AreaTriangleDraw)>,
+}
+
+impl VertexDriver for Batched<'_> {
+    #[inline]
+    fn light(&mut self, cx: &mut TraceContext<'_>, _: &mut Rgb, query: LightQuery<'_, '_>) {
+        match vertex_lanes::route(cx.scene, &query, self.mis) {
+            Route::Lanes(pmf, draw) => self.light = Some((pmf, draw)),
+            Route::Nothing => {}
+            Route::Scalar => {
+                if let Some(test) = query.sample(cx.scene, self.mis) {
+                    self.tests.push((self.lane, test.contribution));
+                    self.shadow_rays.push(test.ray);
+                }
+            }
+        }
+    }
+
+    #[inline]
+    fn scatter(&mut self, _: &mut TraceContext<'_>, query: ScatterQuery<'_, '_>) -> Scattered {
+        match query.bsdf.lambert_view() {
+            Some(view) => {
+                let light = self.light.take();
+                self.queued.push(self.lane, query.it, &view, query.u, light);
+                Scattered::Later
+            }
+            None => Scattered::Now(query.sample()),
+        }
+    }
 }
 
 thread_local! {
@@ -120,34 +165,34 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
             let (ray, hit) = (&rays[k], &hits[k]);
             let it = hit.is_hit().then(|| scene.hit_interaction(ray, hit));
             let mut tcx = cx.sample(&mut samplers[i], pixels[i]);
-            let pending = paths[i].shade(it.as_ref(), &mut tcx, &params, |cx, _, query| {
-                match light_lanes::route(cx.scene, &query, &params.mis) {
-                    Route::Lanes(view, pmf, draw) => {
-                        queued.push(lane, query.it, &view, pmf, &draw);
-                    }
-                    Route::Nothing => {}
-                    Route::Scalar => {
-                        if let Some(test) = query.sample(cx.scene, &params.mis) {
-                            tests.push((lane, test.contribution));
-                            shadow_rays.push(test.ray);
-                        }
-                    }
-                }
-            });
+            let mut driver = Batched {
+                mis: &params.mis,
+                lane,
+                tests,
+                shadow_rays,
+                queued,
+                light: None,
+            };
+            let pending = paths[i].shade(it.as_ref(), &mut tcx, &params, &mut driver);
             if pending {
                 live[kept] = lane;
                 kept += 1;
             }
         }
         live.truncate(kept);
-        // 2b. Finish the queued light samples, queueing their shadow rays
-        // after the others' (with one light sample per vertex, as
-        // `light_lanes::route` requires, a path's sum has one term).
+        // 2b. Finish the queued Lambert vertices: their shadow rays join
+        // the queue after the others' (with one light sample per vertex,
+        // as `vertex_lanes::route` requires, a path's sum has one term),
+        // their continuations go to their paths.
         if !queued.is_empty() {
-            queued.resolve(&params.mis, |lane, contribution, ray| {
-                tests.push((lane, contribution));
-                shadow_rays.push(ray);
-            });
+            queued.resolve(
+                &params.mis,
+                |lane, contribution, ray| {
+                    tests.push((lane, contribution));
+                    shadow_rays.push(ray);
+                },
+                |lane, sample| paths[lane as usize].scattered_later(sample),
+            );
             queued.clear();
         }
         // 3. Resolve the shadow rays.

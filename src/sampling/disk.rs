@@ -11,6 +11,7 @@
 use super::{INV_PI, ONE_MINUS_EPSILON, azimuth_to_unit};
 use glam::Vec2;
 use std::f32::consts::{FRAC_PI_4, TAU};
+use std::ops::{Add, Mul};
 
 /// The polar map (r, φ) = (√u₀, 2π u₁).
 ///
@@ -70,17 +71,24 @@ pub(crate) fn concentric_disk_and_radius(u: Vec2) -> (Vec2, f32) {
 /// below the rounding of sin φ's last term — so the results are within
 /// about an ulp of the correctly rounded values (tested against f64),
 /// with no branch and no range reduction.
+///
+/// Generic over the number type so that the eight-lane kernels
+/// (`crate::lanes`) evaluate the same polynomial with the same operations.
 #[inline]
-pub(crate) fn sin_cos_quarter_turn(phi: f32) -> (f32, f32) {
+pub(crate) fn sin_cos_quarter_turn<T>(phi: T) -> (T, T)
+where
+    T: Copy + Add<Output = T> + Mul<Output = T> + From<f32>,
+{
+    let c = T::from;
     let x2 = phi * phi;
     let sin = phi
-        * (1.0
-            + x2 * (-1.0 / 6.0
-                + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362_880.0)))));
-    let cos = 1.0
-        + x2 * (-0.5
-            + x2 * (1.0 / 24.0
-                + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40_320.0 + x2 * (-1.0 / 3_628_800.0)))));
+        * (c(1.0)
+            + x2 * (c(-1.0 / 6.0)
+                + x2 * (c(1.0 / 120.0) + x2 * (c(-1.0 / 5040.0) + x2 * c(1.0 / 362_880.0)))));
+    let cos = c(1.0)
+        + x2 * (c(-0.5)
+            + x2 * (c(1.0 / 24.0)
+                + x2 * (c(-1.0 / 720.0) + x2 * (c(1.0 / 40_320.0) + x2 * c(-1.0 / 3_628_800.0)))));
     (sin, cos)
 }
 

@@ -31,6 +31,7 @@ mod triangle;
 
 pub use alias::{AliasSample, AliasTable};
 pub use cone::{Cone, ConeSample, invert_uniform_cone, sample_uniform_cone, uniform_cone_pdf};
+pub(crate) use disk::sin_cos_quarter_turn;
 pub use disk::{
     invert_uniform_disk_concentric, invert_uniform_disk_polar, sample_uniform_disk_concentric,
     sample_uniform_disk_polar, uniform_disk_pdf,
