@@ -20,7 +20,7 @@ use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 use glam::Vec3;
 
 /// Lanes per kernel step.
-pub const LANES: usize = 4;
+pub const LANES: usize = 8;
 
 /// The bits of +∞ (as a sign-cleared integer, the smallest NaN's minus 1).
 const INFINITY_BITS: i32 = 0x7f80_0000;

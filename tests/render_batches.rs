@@ -13,7 +13,7 @@ use ember::integrator::{
     BatchContext, CameraBatch, Integrator, LiSample, PathTracer, TraceContext,
 };
 use ember::render::{MAX_BATCH_LANES, RenderStats};
-use render_support::{crate_path, render_file};
+use render_support::{crate_path, render_file, scaled_cornell};
 
 /// The path tracer with one of its drivers forced: `batched` false, the
 /// render loop calls `li` per sample; true, `li_batch` on every backend
@@ -156,6 +156,22 @@ fn batched_and_scalar_drivers_give_bit_identical_films() {
             assert_drivers_agree("scenes/materials.toml", &[accel, extra[0], extra[1]]);
             assert_drivers_agree("scenes/mis.toml", &[accel, extra[0], extra[1]]);
         }
+    }
+}
+
+#[test]
+fn drivers_agree_on_boxes_of_extreme_size() {
+    // The Cornell box scaled by 10⁻¹⁰ and 10¹² (the largest a scale
+    // transform allows, its determinant in f32): distances², areas and
+    // error bounds far from 1 in the lanes' light samples and offsets.
+    for s in [1e-10, 1e12] {
+        let path = scaled_cornell(s);
+        for accel in backends() {
+            let scene = path.to_str().expect("a UTF-8 path");
+            let film = assert_drivers_agree(scene, &[("accel", accel)]);
+            assert!(film.iter().any(|&b| f32::from_bits(b) > 0.1), "scale {s:e}");
+        }
+        std::fs::remove_file(&path).expect("the scratch scene");
     }
 }
 

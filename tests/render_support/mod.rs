@@ -51,3 +51,49 @@ pub fn write_atomic(
     std::fs::write(&tmp, contents)?;
     std::fs::rename(&tmp, path)
 }
+
+/// A scratch file for a generated scene (mesh paths in it are absolute).
+pub fn scratch(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("ember-test-scene-{}-{name}", std::process::id()))
+}
+
+fn scaled_point(v: &toml::Value, s: f64) -> toml::Value {
+    let a = v.as_array().expect("a point");
+    toml::Value::Array(
+        a.iter()
+            .map(|x| {
+                toml::Value::Float(x.as_float().or(x.as_integer().map(|i| i as f64)).unwrap() * s)
+            })
+            .collect(),
+    )
+}
+
+/// `scenes/cornell.toml` with every shape and the camera scaled by `s`
+/// about the origin (mesh paths made absolute), written to a scratch
+/// file.
+pub fn scaled_cornell(s: f64) -> PathBuf {
+    let text = std::fs::read_to_string(crate_path("scenes/cornell.toml")).unwrap();
+    let mut doc: toml::Table = text.parse().unwrap();
+    let camera = doc["camera"].as_table_mut().unwrap();
+    for key in ["origin", "target"] {
+        camera[key] = scaled_point(&camera[key], s);
+    }
+    for key in ["near_clip", "far_clip"] {
+        let v = camera[key]
+            .as_float()
+            .or(camera[key].as_integer().map(|i| i as f64));
+        camera[key] = toml::Value::Float(v.unwrap() * s);
+    }
+    for shape in doc["shape"].as_array_mut().unwrap() {
+        let shape = shape.as_table_mut().unwrap();
+        assert!(!shape.contains_key("transform"));
+        let file = crate_path("scenes").join(shape["file"].as_str().unwrap());
+        shape["file"] = toml::Value::String(file.to_str().unwrap().into());
+        let mut transform = toml::Table::new();
+        transform.insert("scale".into(), toml::Value::Float(s));
+        shape.insert("transform".into(), toml::Value::Table(transform));
+    }
+    let path = scratch(&format!("cornell-{s:e}.toml"));
+    std::fs::write(&path, doc.to_string()).unwrap();
+    path
+}

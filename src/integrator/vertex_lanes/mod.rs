@@ -21,7 +21,11 @@
 //! (recomputed in f64), and a shadow or continuation ray that leaves on
 //! the other side of the surface than the vertex's precomputed origin.
 
+mod avx2;
+
 use std::f32::consts::FRAC_PI_4;
+
+use avx2::Avx2;
 
 use glam::{Vec2, Vec3};
 
@@ -227,11 +231,15 @@ impl VertexLanes {
         mut light: impl FnMut(u32, Rgb, Ray),
         mut scatter: impl FnMut(u32, Option<(Ray, Rgb, f32)>),
     ) {
+        let avx2 = Avx2::detect();
         for (c, extra) in self.chunks.iter().zip(self.extra.chunks(LANES)) {
             // Lanes past `extra` hold an earlier batch's vertices: their
             // results are computed and ignored.
             if c.lit.any() {
-                let done = finish_light(c, extra, mis);
+                let done = match avx2 {
+                    Some(avx2) => avx2.finish_light(c, extra, mis),
+                    None => finish_light_baseline(c, extra, mis),
+                };
                 for (i, e) in extra.iter().enumerate() {
                     if done.ok.get(i) {
                         let l = done.contribution.get(i);
@@ -241,7 +249,10 @@ impl VertexLanes {
                     }
                 }
             }
-            let done = finish_scatter(c, extra);
+            let done = match avx2 {
+                Some(avx2) => avx2.finish_scatter(c, extra),
+                None => finish_scatter_baseline(c, extra),
+            };
             for (i, e) in extra.iter().enumerate() {
                 let sample = done.ok.get(i).then(|| {
                     let w = done.weight.get(i);
@@ -254,11 +265,24 @@ impl VertexLanes {
     }
 }
 
+/// [`finish_light`] for the crate's baseline instruction set.
+#[inline(never)]
+fn finish_light_baseline(c: &Chunk, extra: &[LaneExtra], mis: &MisWeights) -> LightDone {
+    finish_light(c, extra, mis)
+}
+
+/// [`finish_scatter`] for the crate's baseline instruction set.
+#[inline(never)]
+fn finish_scatter_baseline(c: &Chunk, extra: &[LaneExtra]) -> ScatterDone {
+    finish_scatter(c, extra)
+}
+
 /// `LocalBsdf::sample` of the Lambert lobe and `Interaction::spawn_ray`
 /// for the lanes of `c`: a cosine-weighted direction by the concentric
 /// map (`sample_cosine_hemisphere`) on `wo_z`'s side, mapped by the frame,
 /// kept if the geometric normal agrees, with its weight and density.
-#[inline(never)]
+/// Inlined into its two instantiations (the baseline's and [`Avx2`]'s).
+#[inline(always)]
 fn finish_scatter(c: &Chunk, extra: &[LaneExtra]) -> ScatterDone {
     let zero = F8::splat(0.0);
     let one = F8::splat(1.0);
@@ -320,9 +344,9 @@ fn finish_scatter(c: &Chunk, extra: &[LaneExtra]) -> ScatterDone {
 }
 
 /// `light_sample` for the lanes of `c` that hold one (module doc);
-/// `extra` has one entry per queued lane (lanes past it are padding, their
-/// results unused).
-#[inline(never)]
+/// `extra` has one entry per queued lane (lanes past it hold stale
+/// values, their results unused). Inlined into its two instantiations.
+#[inline(always)]
 fn finish_light(c: &Chunk, extra: &[LaneExtra], mis: &MisWeights) -> LightDone {
     let zero = F8::splat(0.0);
     let one = F8::splat(1.0);
