@@ -64,12 +64,15 @@
 //! weighted contribution and a shadow ray, [`super::estimate::ShadowTest`])
 //! and its BSDF sample; once the shadow rays are traced,
 //! [`PathState::finish_vertex`] adds the visible light samples and
-//! continues the path (throughput, roulette). Two drivers run it: the
-//! scalar `li` traces every ray as it is needed, and the batched driver
+//! continues the path (throughput, roulette). `shade` hands the vertex's
+//! light samples and BSDF sample to its driver ([`VertexDriver`]), which
+//! computes them at once or later. Two drivers run it: the scalar `li`
+//! traces every ray as it is needed, and the batched driver
 //! (`super::wavefront`) advances many paths together, tracing their
-//! segments and shadow rays in batches. Both draw the same random numbers
-//! and do the same arithmetic per path, in the same order, so they give
-//! bit-identical samples.
+//! segments and shadow rays in batches and finishing Lambert vertices
+//! several at a time (`super::vertex_lanes`). Both draw the same random
+//! numbers and do the same arithmetic per path, in the same order, so they
+//! give bit-identical samples.
 //!
 //! # Dimensions
 //!

@@ -10,6 +10,10 @@
 //!    continuations after) through [`Accel::intersect_batch`];
 //! 2. [`PathState::shade`] on each hit or miss, which queues the vertex's
 //!    shadow tests (lane, contribution, ray) and drops the paths that end;
+//!    a Lambert vertex is queued whole instead — its light sample from an
+//!    area light and its BSDF sample — and finished with the others eight
+//!    lanes at a time ([`super::vertex_lanes`]), which adds its shadow test
+//!    to the queue and its continuation to the path;
 //! 3. the queued shadow rays through [`Accel::occluded_batch`] (coherent in
 //!    the first round: from nearby points toward the lights), each visible
 //!    contribution added to its path's [`PathState::nee`] in queue order —

@@ -191,8 +191,9 @@ fn area_pdf_f64(o: Vec3, p: Vec3, abs_cos: f32, a: f64) -> f64 {
     (p.as_dvec3() - o.as_dvec3()).length_squared() / (cos_l * a)
 }
 
-/// [`area_pdf_f64`] as a finite f32 (0 otherwise): the fallback of
-/// [`solid_angle_pdf`].
+/// `area_pdf_f64` as a finite f32 (0 otherwise): the fallback of
+/// `solid_angle_pdf` (exported for the batched kernels, which take it for
+/// the lanes whose f32 density is not a normal float).
 #[cold]
 pub fn area_pdf_f64_as_f32(o: Vec3, p: Vec3, abs_cos: f32, a: f64) -> f32 {
     let pdf = area_pdf_f64(o, p, abs_cos, a) as f32;
@@ -343,7 +344,7 @@ impl AreaLight {
         }
     }
 
-    /// The first steps of [`AreaLight::sample_li`] for the area strategy
+    /// The first steps of `AreaLight::sample_li` for the area strategy
     /// — the radiance test and the triangle's alias pick — with what the
     /// rest reads, so that a kernel can finish many samples at once with
     /// the same operations (`integrator::light_lanes`).
