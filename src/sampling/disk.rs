@@ -73,8 +73,9 @@ pub(crate) fn concentric_disk_and_radius(u: Vec2) -> (Vec2, f32) {
 /// with no branch and no range reduction.
 ///
 /// Generic over the number type so that the eight-lane kernels
-/// (`crate::lanes`) evaluate the same polynomial with the same operations.
-#[inline]
+/// (`crate::lanes`) evaluate the same polynomial with the same operations;
+/// always inlined, so that an AVX2 kernel gets it compiled for AVX2.
+#[inline(always)]
 pub(crate) fn sin_cos_quarter_turn<T>(phi: T) -> (T, T)
 where
     T: Copy + Add<Output = T> + Mul<Output = T> + From<f32>,
