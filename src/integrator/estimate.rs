@@ -108,7 +108,10 @@ pub struct LightDraw {
 }
 
 impl LightDraw {
-    /// The next three dimensions of `cx.sampler`.
+    /// The next three dimensions of `cx.sampler`. Inlined: returned
+    /// through memory, its three 4-byte stores were read back with an
+    /// 8-byte load, which waits for them to retire (`perf annotate`).
+    #[inline(always)]
     pub fn next(cx: &mut TraceContext<'_>) -> LightDraw {
         let pick = cx.sampler.next_1d();
         let point = cx.sampler.next_2d();

@@ -167,7 +167,17 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
             let lane = live[k];
             let i = lane as usize;
             let (ray, hit) = (&rays[k], &hits[k]);
-            let it = hit.is_hit().then(|| scene.hit_interaction(ray, hit));
+            // Built in place (no `Option` of a moved value): copying the
+            // `Interaction` just written read it with wider loads than its
+            // stores, which waits for the stores to retire (measured: 7% of
+            // this loop's time in `perf annotate`).
+            let interaction;
+            let it = if hit.is_hit() {
+                interaction = scene.hit_interaction(ray, hit);
+                Some(&interaction)
+            } else {
+                None
+            };
             let mut tcx = cx.sample(&mut samplers[i], pixels[i]);
             let mut driver = Batched {
                 mis: &params.mis,
@@ -177,7 +187,7 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
                 queued,
                 light: None,
             };
-            let pending = paths[i].shade(it.as_ref(), &mut tcx, &params, &mut driver);
+            let pending = paths[i].shade(it, &mut tcx, &params, &mut driver);
             if pending {
                 live[kept] = lane;
                 kept += 1;

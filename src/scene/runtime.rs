@@ -236,7 +236,11 @@ impl Scene {
         self.interaction(ray, &surface_hit(&self.geometry, ray, hit))
     }
 
-    /// The interaction at `hit` of `ray`.
+    /// The interaction at `hit` of `ray`. Always inlined: returned through
+    /// memory, its callers copied it with wider loads than its stores,
+    /// which wait for the stores to retire (7–10% of the batched loop in
+    /// `perf annotate`).
+    #[inline(always)]
     pub fn interaction(&self, ray: &Ray, hit: &SurfaceHit) -> Interaction {
         let info = &self.shapes[hit.geom_id as usize];
         let f = hit.prim_id as usize;
