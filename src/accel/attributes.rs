@@ -17,11 +17,15 @@
 //!   costs one more rounding, bounded by `γ(2)·|p|` (our spheres are stored
 //!   in world space, where pbrt applies its transformation error bound).
 
+mod batch;
+
 use glam::{Vec3, Vec3A, Vec3Swizzles, Vec4};
 
 use super::{Hit, PreparedGeometry, PreparedShape};
 use crate::geometry::float::gamma;
 use crate::geometry::{Ray, TriangleRay, spawn, sphere_roots};
+
+pub use batch::surface_hits;
 
 /// Surface attributes at a ray hit, identical for every backend that
 /// identifies the same primitive.

@@ -29,7 +29,7 @@ use std::time::Duration;
 
 use glam::Vec3;
 
-pub use attributes::{SurfaceHit, surface_hit};
+pub use attributes::{SurfaceHit, surface_hit, surface_hits};
 pub use prepare::{
     Geometry, PrepareReport, PreparedGeometry, PreparedMesh, PreparedShape, PreparedSpheres, Shape,
     Sphere, TriangleMesh,

@@ -35,7 +35,7 @@ use std::cell::RefCell;
 
 use super::path::{PathParams, PathState};
 use super::{BatchContext, CameraBatch, RayKind};
-use crate::accel::{Coherence, Hit};
+use crate::accel::{Coherence, Hit, SurfaceHit, surface_hits};
 use crate::color::Rgb;
 use crate::geometry::Ray;
 
@@ -50,6 +50,8 @@ struct Buffers {
     /// The live paths' segments and what they hit.
     rays: Vec<Ray>,
     hits: Vec<Hit>,
+    /// The attributes of those hits ([`surface_hits`]).
+    surfaces: Vec<SurfaceHit>,
     /// Queued shadow tests: the lane and contribution of each, its ray at
     /// the same index of `shadow_rays` (queued there directly, the slice
     /// the batch query reads), and the answers.
@@ -75,6 +77,7 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
         live,
         rays,
         hits,
+        surfaces,
         tests,
         shadow_rays,
         occluded,
@@ -109,12 +112,13 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
         tests.clear();
         shadow_rays.clear();
         let (rays, hits) = (&rays[..n], &hits[..n]);
+        surface_hits(&scene.geometry, rays, hits, surfaces);
         let mut kept = 0;
         for k in 0..n {
             let lane = live[k];
             let i = lane as usize;
             let (ray, hit) = (&rays[k], &hits[k]);
-            let it = hit.is_hit().then(|| scene.hit_interaction(ray, hit));
+            let it = hit.is_hit().then(|| scene.interaction(ray, &surfaces[k]));
             let mut tcx = cx.sample(&mut samplers[i], pixels[i]);
             let pending = paths[i].shade(it.as_ref(), &mut tcx, &params, |_, _, test| {
                 tests.push((lane, test.contribution));
