@@ -27,6 +27,9 @@
 //!
 //! [`TriangleRay`]: crate::geometry::TriangleRay
 
+#![allow(unsafe_code)]
+#![deny(clippy::undocumented_unsafe_blocks)]
+
 use glam::{Vec3, Vec4};
 
 use super::{SurfaceHit, surface_hit};
@@ -140,6 +143,44 @@ pub fn surface_hits(
     out: &mut Vec<SurfaceHit>,
 ) {
     assert_eq!(rays.len(), hits.len(), "one ray per hit");
+    #[cfg(target_arch = "x86_64")]
+    if is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU has AVX, the one feature `surface_hits_avx` is
+        // compiled with (checked just above); the arguments are ordinary
+        // references.
+        unsafe { surface_hits_avx(geometry, rays, hits, out) };
+        return;
+    }
+    surface_hits_with(geometry, rays, hits, out);
+}
+
+/// [`surface_hits_with`] compiled with AVX: the kernel's loop runs on
+/// 256-bit vectors (eight lanes per instruction). The same IEEE operations
+/// (no fused multiply-add is enabled), so the same bits.
+///
+/// # Safety
+///
+/// The CPU must have AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn surface_hits_avx(
+    geometry: &PreparedGeometry,
+    rays: &[Ray],
+    hits: &[Hit],
+    out: &mut Vec<SurfaceHit>,
+) {
+    surface_hits_with(geometry, rays, hits, out);
+}
+
+/// [`surface_hits`] for equal lengths, inlined into each instruction-set
+/// instance.
+#[inline(always)]
+fn surface_hits_with(
+    geometry: &PreparedGeometry,
+    rays: &[Ray],
+    hits: &[Hit],
+    out: &mut Vec<SurfaceHit>,
+) {
     out.resize(hits.len(), MISS_PLACEHOLDER);
     let mut input = Input {
         o: [0.0; 4 * WIDTH],
@@ -180,7 +221,7 @@ const MISS_PLACEHOLDER: SurfaceHit = SurfaceHit {
 /// [`WIDTH`] lanes), and what the scatter pass does with each lane. Lanes
 /// that do not go through the kernel keep stale inputs, whose results are
 /// ignored.
-#[inline]
+#[inline(always)]
 fn gather(
     geometry: &PreparedGeometry,
     rays: &[Ray],
@@ -222,7 +263,7 @@ fn gather(
 /// so that the loop vectorises.
 ///
 /// [`TriangleRay`]: crate::geometry::TriangleRay
-#[inline]
+#[inline(always)]
 fn kernel(input: &Input, out: &mut Output) {
     const X: usize = 0;
     const Y: usize = WIDTH;
@@ -277,7 +318,7 @@ fn kernel(input: &Input, out: &mut Output) {
 
 /// Pass 3: the chunk's results: the kernel's where exact, [`surface_hit`]'s
 /// elsewhere.
-#[inline]
+#[inline(always)]
 fn scatter(
     geometry: &PreparedGeometry,
     rays: &[Ray],
