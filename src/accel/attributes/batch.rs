@@ -1,7 +1,7 @@
 //! [`surface_hit`] for many hits at once: the triangle arithmetic runs on
 //! [`WIDTH`] lanes per step, in structure-of-arrays form, so that the
 //! compiler vectorises it (four lanes per SSE instruction on the crate's
-//! baseline), with the same bits as the one-hit routine.
+//! baseline, eight with AVX), with the same bits as the one-hit routine.
 //!
 //! Per chunk of [`WIDTH`] hits:
 //!
@@ -24,6 +24,23 @@
 //! a test that misses (the backend's clamped barycentrics are used then),
 //! spheres — is recomputed by [`surface_hit`] itself, so every result is
 //! [`surface_hit`]'s, bit for bit.
+//!
+//! # The AVX instance, and what it measured
+//!
+//! [`surface_hits`] runs the passes compiled with AVX when the CPU has it
+//! (`is_x86_feature_detected!`, checked per call; the one `unsafe` call
+//! here), so that the kernel's loop runs on 256-bit vectors: the same IEEE
+//! operations lane by lane (no fused multiply-add is enabled), the same
+//! bits on every CPU (the unit test checks both instances). Callgrind,
+//! Cornell box, independent sampler, instructions per sample
+//! (`--spp 4` − `--spp 2`): one `surface_hit` per lane 9,496 (692 of them
+//! in `surface_hit`); this module with the SSE baseline only 9,588 (785:
+//! gathering and scattering the lanes cost more than the four-wide
+//! arithmetic saves); with AVX 9,440 (650). Per hit that is ~205
+//! instructions against ~220, most of them the gather and scatter (loads,
+//! bounds checks, one store per coordinate). Time (1 thread,
+//! `--spp 16`, interleaved with the scalar build, median of pair ratios):
+//! no difference within this shared machine's noise (CPU time 1.003).
 //!
 //! [`TriangleRay`]: crate::geometry::TriangleRay
 
@@ -552,17 +569,26 @@ mod tests {
                 break;
             }
             let end = (start + len).min(rays.len());
-            surface_hits(&prepared, &rays[start..end], &hits[start..end], &mut out);
-            assert_eq!(out.len(), end - start);
-            for (k, got) in out.iter().enumerate() {
-                let (ray, hit) = (&rays[start + k], &hits[start + k]);
-                if hit.is_hit() {
-                    let want = surface_hit(&prepared, ray, hit);
-                    assert_eq!(
-                        bits(got),
-                        bits(&want),
-                        "{ray:?} {hit:?}: {got:?} != {want:?}"
-                    );
+            let (rays, hits) = (&rays[start..end], &hits[start..end]);
+            // The entry point (AVX where the CPU has it), then the baseline
+            // instance.
+            for avx in [true, false] {
+                if avx {
+                    surface_hits(&prepared, rays, hits, &mut out);
+                } else {
+                    out.clear();
+                    surface_hits_with(&prepared, rays, hits, &mut out);
+                }
+                assert_eq!(out.len(), end - start);
+                for ((ray, hit), got) in rays.iter().zip(hits).zip(&out) {
+                    if hit.is_hit() {
+                        let want = surface_hit(&prepared, ray, hit);
+                        assert_eq!(
+                            bits(got),
+                            bits(&want),
+                            "{ray:?} {hit:?}: {got:?} != {want:?}"
+                        );
+                    }
                 }
             }
             start = end;
