@@ -97,12 +97,15 @@ struct Output {
 struct Rows([usize; 3]);
 
 impl Rows {
+    /// Masks an offset into a [`Permuted`] array.
+    const MASK: usize = 4 * WIDTH - 1;
+
     /// For lane `l` of a ray with dominant axis `kz`: world axis `a` is
     /// row `(a + 2 − kz) mod 3`.
     #[inline(always)]
     fn new(kz: usize, l: usize) -> Rows {
         const ROW: [[usize; 3]; 3] = [[2, 0, 1], [1, 2, 0], [0, 1, 2]];
-        Rows(ROW[kz].map(|row| (row * WIDTH + l) & (4 * WIDTH - 1)))
+        Rows(ROW[kz].map(|row| (row * WIDTH + l) & Rows::MASK))
     }
 
     #[inline(always)]
@@ -114,7 +117,9 @@ impl Rows {
 
     #[inline(always)]
     fn get(self, a: &Permuted) -> Vec3 {
-        Vec3::new(a[self.0[0]], a[self.0[1]], a[self.0[2]])
+        // Masked again (a no-op), so that the loads need no bounds check.
+        let [x, y, z] = self.0.map(|i| a[i & Rows::MASK]);
+        Vec3::new(x, y, z)
     }
 }
 
@@ -344,8 +349,8 @@ fn scatter(
     r: &Output,
     out: &mut [SurfaceHit],
 ) {
-    for (l, ((ray, hit), out)) in rays.iter().zip(hits).zip(out).enumerate() {
-        match lanes[l] {
+    for (l, (((ray, hit), out), lane)) in rays.iter().zip(hits).zip(out).zip(lanes).enumerate() {
+        match *lane {
             Lane::Skip => {}
             Lane::Triangle(rows, face) if r.exact[l] => {
                 *out = SurfaceHit {
