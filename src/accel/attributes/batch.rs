@@ -36,11 +36,11 @@
 //! (`--spp 4` − `--spp 2`): one `surface_hit` per lane 9,496 (692 of them
 //! in `surface_hit`); this module with the SSE baseline only 9,588 (785:
 //! gathering and scattering the lanes cost more than the four-wide
-//! arithmetic saves); with AVX 9,440 (650). Per hit that is ~205
+//! arithmetic saves); with AVX 9,437 (641). Per hit that is ~200
 //! instructions against ~220, most of them the gather and scatter (loads,
-//! bounds checks, one store per coordinate). Time (1 thread,
-//! `--spp 16`, interleaved with the scalar build, median of pair ratios):
-//! no difference within this shared machine's noise (CPU time 1.003).
+//! bounds checks, one store per coordinate). Time (1 thread, `--spp 16`,
+//! interleaved with the scalar build, 8 and 10 pairs, median of the CPU
+//! time ratios): 1.003 and 1.020, within this shared machine's noise.
 //!
 //! [`TriangleRay`]: crate::geometry::TriangleRay
 
