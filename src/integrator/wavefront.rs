@@ -42,7 +42,7 @@ use super::estimate::MisWeights;
 use super::path::{LightQuery, PathParams, PathState, ScatterQuery, Scattered, VertexDriver};
 use super::vertex_lanes::{self, Route, VertexLanes};
 use super::{BatchContext, CameraBatch, RayKind};
-use crate::accel::{Coherence, Hit};
+use crate::accel::{Coherence, Hit, SurfaceHit, surface_hits};
 use crate::color::Rgb;
 use crate::geometry::Ray;
 
@@ -57,6 +57,8 @@ struct Buffers {
     /// The live paths' segments and what they hit.
     rays: Vec<Ray>,
     hits: Vec<Hit>,
+    /// The attributes of those hits ([`surface_hits`]).
+    surfaces: Vec<SurfaceHit>,
     /// Queued shadow tests: the lane and contribution of each, its ray at
     /// the same index of `shadow_rays` (queued there directly, the slice
     /// the batch query reads), and the answers.
@@ -127,6 +129,7 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
         live,
         rays,
         hits,
+        surfaces,
         tests,
         shadow_rays,
         occluded,
@@ -162,6 +165,7 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
         tests.clear();
         shadow_rays.clear();
         let (rays, hits) = (&rays[..n], &hits[..n]);
+        surface_hits(&scene.geometry, rays, hits, surfaces);
         let mut kept = 0;
         for k in 0..n {
             let lane = live[k];
@@ -173,7 +177,7 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
             // this loop's time in `perf annotate`).
             let interaction;
             let it = if hit.is_hit() {
-                interaction = scene.hit_interaction(ray, hit);
+                interaction = scene.interaction(ray, &surfaces[k]);
                 Some(&interaction)
             } else {
                 None
