@@ -453,6 +453,27 @@ mod tests {
     }
 
     #[test]
+    fn class_tests_match_the_scalar_ones() {
+        for x in chunks() {
+            let (nan, finite, normal, pos) = (
+                x.is_nan(),
+                x.is_finite(),
+                x.is_normal(),
+                x.is_positive_finite(),
+            );
+            for i in 0..LANES {
+                let v = x.0[i];
+                assert_eq!(nan.get(i), v.is_nan(), "{v:e}");
+                assert_eq!(finite.get(i), v.is_finite(), "{v:e}");
+                assert_eq!(normal.get(i), v.is_normal(), "{v:e}");
+                assert_eq!(pos.get(i), v > 0.0 && v < f32::INFINITY, "{v:e}");
+            }
+        }
+        // A NaN with the sign bit set is NaN too (the tests read |x|).
+        assert!(F8::splat(-f32::NAN).is_nan().get(0));
+    }
+
+    #[test]
     fn arithmetic_and_selects_are_the_scalar_operations() {
         for a in chunks() {
             for b in chunks() {

@@ -107,7 +107,12 @@ impl VertexDriver for Batched<'_> {
                 self.queued.push(self.lane, query.it, &view, query.u, light);
                 Scattered::Later
             }
-            None => Scattered::Now(query.sample()),
+            None => {
+                // `route` sends a light sample to the lanes only with a
+                // Lambert BSDF, which queues the vertex: none is left over.
+                debug_assert!(self.light.is_none(), "a light sample without its vertex");
+                Scattered::Now(query.sample())
+            }
         }
     }
 }

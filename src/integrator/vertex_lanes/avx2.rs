@@ -13,7 +13,8 @@
 //! [`Avx2::detect`] makes, after `is_x86_feature_detected!` confirmed it
 //! at run time — the same pattern as `accel/bvh/simd.rs`, and like it
 //! justified by a measurement (`docs/benchmarks.md`, "Lambert vertices
-//! four and eight lanes at a time").
+//! eight lanes at a time": 3.5% fewer instructions a sample than the
+//! four-lane SSE2 kernels before it, and 1.017× their speed).
 
 #![allow(unsafe_code)]
 #![deny(clippy::undocumented_unsafe_blocks)]

@@ -1,4 +1,4 @@
-//! The Lambert vertices of the batched path tracer, four at a time: their
+//! The Lambert vertices of the batched path tracer, eight at a time: their
 //! light sample (from an area light with the area strategy) and their BSDF
 //! sample with its continuation ray.
 //!
@@ -16,10 +16,11 @@
 //! order, each of its branches a select, so each vertex gets the same
 //! light contribution, shadow ray, weight and continuation bit for bit
 //! (`tests/render_batches.rs` compares whole images with the scalar
-//! driver). Three rare branches are finished per lane in scalar code, as
-//! the scalar code does them: a light density that is not a normal f32
-//! (recomputed in f64), and a shadow or continuation ray that leaves on
-//! the other side of the surface than the vertex's precomputed origin.
+//! driver; `avx2.rs` has the unit test of the two instantiations). Three
+//! rare branches are finished per lane in scalar code, as the scalar code
+//! does them: a light density that is not a normal f32 (recomputed in
+//! f64), and a shadow or continuation ray that leaves on the other side of
+//! the surface than the vertex's precomputed origin.
 
 mod avx2;
 
@@ -76,7 +77,7 @@ pub(super) fn route(scene: &Scene, query: &LightQuery<'_, '_>, mis: &MisWeights)
     }
 }
 
-/// Four queued vertices' inputs, one lane each.
+/// [`LANES`] queued vertices' inputs, one lane each.
 #[derive(Clone, Copy, Debug, Default)]
 struct Chunk {
     /// The receiver: `hit.p`, `hit.p_error`, `hit.ng`.
@@ -127,7 +128,7 @@ struct LaneExtra {
 /// A queue of Lambert vertices waiting for [`VertexLanes::resolve`];
 /// reused batch after batch. The chunks are never cleared, only
 /// overwritten lane by lane (`extra` says how many lanes are queued): a
-/// fresh zeroed chunk per four vertices cost more than filling it.
+/// fresh zeroed chunk per [`LANES`] vertices cost more than filling it.
 #[derive(Debug, Default)]
 pub(super) struct VertexLanes {
     chunks: Vec<Chunk>,
