@@ -40,7 +40,14 @@
 //! instructions against ~220, most of them the gather and scatter (loads,
 //! bounds checks, one store per coordinate). Time (1 thread, `--spp 16`,
 //! interleaved with the scalar build, 8 and 10 pairs, median of the CPU
-//! time ratios): 1.003 and 1.020, within this shared machine's noise.
+//! time ratios): 1.003 and 1.020, within this shared machine's noise. On
+//! top of the vertex lanes (`integrator::vertex_lanes`), where the batched
+//! loop no longer waited on other results read back from memory, it made
+//! the renderer 1.04–1.06× faster (8 pairs each; the loop reads the
+//! attributes long after their stores, where it waited on `surface_hit`'s
+//! freshly stored result), 8,597 → 8,521 instructions a sample, and the
+//! AVX instance 1.015× faster than the SSE one (`docs/benchmarks.md`,
+//! "Lambert vertices eight lanes at a time").
 //!
 //! [`TriangleRay`]: crate::geometry::TriangleRay
 
