@@ -176,6 +176,30 @@ fn drivers_agree_on_boxes_of_extreme_size() {
 }
 
 #[test]
+fn drivers_agree_where_the_light_density_needs_f64() {
+    // A speck of light at the box's centre, 4·10⁻¹⁹ m wide: 1/A ≈ 6·10³⁶,
+    // so r²·(1/A)/|cos θ_l| overflows f32 for receivers that see it at a
+    // grazing angle, and those lanes take the f64 density (the sample is
+    // then dropped: the density is not an f32 either; 25 chunks of lanes
+    // did at this size when this was written); the others keep the f32
+    // one. Its power, πLA ≈ 0.5, competes with the ceiling light's.
+    let path = scaled_cornell(1.0);
+    let mut text = std::fs::read_to_string(&path).expect("the scratch scene");
+    text.push_str(
+        "\n[[shape]]\nname = \"speck\"\ntype = \"rectangle\"\n\
+         emission = [1e36, 1e36, 1e36]\n\
+         transform = { matrix = [2e-19, 0, 0, 0, 0, 2e-19, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1] }\n",
+    );
+    std::fs::write(&path, text).expect("the scratch scene");
+    let scene = path.to_str().expect("a UTF-8 path");
+    for accel in backends() {
+        let film = assert_drivers_agree(scene, &[("accel", accel), ("resolution", "64x48")]);
+        assert!(film.iter().any(|&b| f32::from_bits(b) > 0.1));
+    }
+    std::fs::remove_file(&path).expect("the scratch scene");
+}
+
+#[test]
 fn batches_longer_than_the_lane_limit_split_in_sample_order() {
     // One tile's pass of 16x16 pixels x 8 spp is 2048 samples: two batches.
     const { assert!(16 * 16 * 8 > MAX_BATCH_LANES) };
