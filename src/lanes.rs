@@ -238,12 +238,6 @@ impl D8 {
 }
 
 impl M8 {
-    /// Every lane set.
-    pub const ALL: M8 = M8([u32::MAX; LANES]);
-
-    /// No lane set.
-    pub const NONE: M8 = M8([0; LANES]);
-
     /// The mask of `f(i)` per lane.
     #[inline(always)]
     pub fn from_fn(f: impl Fn(usize) -> bool) -> M8 {
@@ -276,12 +270,6 @@ impl M8 {
 }
 
 impl V8 {
-    /// Every lane `v`.
-    #[inline(always)]
-    pub fn splat(v: Vec3) -> V8 {
-        V8::new(F8::splat(v.x), F8::splat(v.y), F8::splat(v.z))
-    }
-
     /// From the three axes.
     #[inline(always)]
     pub fn new(x: F8, y: F8, z: F8) -> V8 {

@@ -441,6 +441,13 @@ impl<'a> LocalBsdf<'a> {
         (f * c, pdf)
     }
 
+    /// Whether the BxDF is one Lambert lobe (what
+    /// [`LocalBsdf::lambert_view`] needs), without building the view.
+    #[inline]
+    pub fn is_lambert(&self) -> bool {
+        matches!(self.bxdf, Bxdf::Lobe(Lobe::Lambert(_)))
+    }
+
     /// What [`LocalBsdf::eval_pdf`] reads when the BxDF is one Lambert
     /// lobe (`None` otherwise), for kernels that evaluate many receivers
     /// at once with the same operations (`integrator::light_lanes`).

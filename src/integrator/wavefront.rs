@@ -45,6 +45,7 @@ use super::{BatchContext, CameraBatch, RayKind};
 use crate::accel::{Coherence, Hit, SurfaceHit, surface_hits};
 use crate::color::Rgb;
 use crate::geometry::Ray;
+use crate::light::AreaTriangleDraw;
 
 /// The per-thread working set of the driver (about 400 bytes per lane
 /// with one light sample per vertex).
@@ -81,7 +82,7 @@ struct Batched<'b> {
     queued: &'b mut VertexLanes,
     /// The vertex's light sample, routed to the lanes, until its BSDF
     /// sample (asked next) queues the vertex.
-    light: Option<(f32, crate::light::AreaTriangleDraw)>,
+    light: Option<(f32, AreaTriangleDraw)>,
 }
 
 impl VertexDriver for Batched<'_> {

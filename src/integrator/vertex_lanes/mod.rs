@@ -61,7 +61,7 @@ pub(super) enum Route {
 /// as `light_sample` does (the same draws).
 #[inline]
 pub(super) fn route(scene: &Scene, query: &LightQuery<'_, '_>, mis: &MisWeights) -> Route {
-    if !mis.samples_area_lights() || mis.n_light != 1 || query.bsdf.lambert_view().is_none() {
+    if !mis.samples_area_lights() || mis.n_light != 1 || !query.bsdf.is_lambert() {
         return Route::Scalar;
     }
     let Some((chosen, light)) = scene.lights.sample(query.u.pick) else {
@@ -322,19 +322,7 @@ fn finish_scatter(c: &Chunk, extra: &[LaneExtra]) -> ScatterDone {
         F8::select(positive, c.f.y * cos_i * inv_pdf, zero),
         F8::select(positive, c.f.z * cos_i * inv_pdf, zero),
     );
-    // The origin: the vertex's own where ωi leaves on its side.
-    let below = wi.dot(c.hit_ng).lt(zero);
-    let mut o = c.origin;
-    let other_side = ok & below.ne(c.origin_below);
-    if other_side.any() {
-        for i in 0..extra.len() {
-            if other_side.get(i) {
-                let origin =
-                    offset_ray_origin(c.p.get(i), c.p_error.get(i), c.hit_ng.get(i), wi.get(i));
-                o.set(i, origin);
-            }
-        }
-    }
+    let o = origin_toward(c, wi, ok, extra.len());
     ScatterDone {
         ok,
         o,
@@ -427,23 +415,8 @@ fn finish_light(c: &Chunk, extra: &[LaneExtra], mis: &MisWeights) -> LightDone {
         f.z * c.radiance.z * scale,
     );
     // The shadow ray (`Interaction::shadow_ray`): from the vertex's origin
-    // when the point is on its side, else offset anew (rare: scalar).
-    let below = to_light.dot(c.hit_ng).lt(zero);
-    let mut o = c.origin;
-    let other_side = ok & below.ne(c.origin_below);
-    if other_side.any() {
-        for i in 0..extra.len() {
-            if other_side.get(i) {
-                let origin = offset_ray_origin(
-                    c.p.get(i),
-                    c.p_error.get(i),
-                    c.hit_ng.get(i),
-                    to_light.get(i),
-                );
-                o.set(i, origin);
-            }
-        }
-    }
+    // toward the point.
+    let o = origin_toward(c, to_light, ok, extra.len());
     // The far end, offset off the light toward the origin
     // (`offset_ray_origin` with the side given by (o − p)·n).
     let d_off = light_n.abs().dot(p_error);
@@ -461,6 +434,26 @@ fn finish_light(c: &Chunk, extra: &[LaneExtra], mis: &MisWeights) -> LightDone {
         o,
         d: target - o,
     }
+}
+
+/// `Interaction::origin_toward` for the `ok` lanes among the first
+/// `lanes` of `c`: the vertex's precomputed origin where `w` leaves on its
+/// side of `hit.ng`, else (rare: scalar) `offset_ray_origin` anew.
+#[inline(always)]
+fn origin_toward(c: &Chunk, w: V8, ok: M8, lanes: usize) -> V8 {
+    let below = w.dot(c.hit_ng).lt(F8::splat(0.0));
+    let mut o = c.origin;
+    let other_side = ok & below.ne(c.origin_below);
+    if other_side.any() {
+        for i in 0..lanes {
+            if other_side.get(i) {
+                let origin =
+                    offset_ray_origin(c.p.get(i), c.p_error.get(i), c.hit_ng.get(i), w.get(i));
+                o.set(i, origin);
+            }
+        }
+    }
+    o
 }
 
 /// One float step of `x` in the direction of `side`'s sign (none for 0):
