@@ -60,7 +60,7 @@ impl Integrator for Driver {
     }
 }
 
-/// Every value of the image as bits, AOVs included.
+/// Every value of the image as bits, the AOVs it has included.
 fn bits(img: &FilmImage) -> Vec<u32> {
     let rgb = |v: &[ember::color::Rgb]| -> Vec<u32> {
         v.iter()
@@ -69,21 +69,15 @@ fn bits(img: &FilmImage) -> Vec<u32> {
     };
     let mut b = rgb(&img.rgb);
     b.extend(rgb(img.variance.as_ref().expect("variance")));
-    b.extend(rgb(img.albedo.as_ref().expect("albedo")));
-    b.extend(
-        img.normal
-            .as_ref()
-            .expect("normal")
-            .iter()
-            .flat_map(|n| n.to_array().map(f32::to_bits)),
-    );
-    b.extend(
-        img.depth
-            .as_ref()
-            .expect("depth")
-            .iter()
-            .map(|d| d.to_bits()),
-    );
+    if let Some(albedo) = &img.albedo {
+        b.extend(rgb(albedo));
+    }
+    if let Some(normal) = &img.normal {
+        b.extend(normal.iter().flat_map(|n| n.to_array().map(f32::to_bits)));
+    }
+    if let Some(depth) = &img.depth {
+        b.extend(depth.iter().map(|d| d.to_bits()));
+    }
     b.extend(&img.samples);
     b
 }
@@ -114,23 +108,31 @@ fn backends() -> Vec<&'static str> {
     }
 }
 
-/// Renders `scene` with both drivers and asserts identical films and ray
-/// counts; returns the film's bits.
+/// Renders `scene` with both drivers, with AOVs and without (where the
+/// batched driver's receiver pass prepares the first hits too), and
+/// asserts identical films and ray counts; returns the film's bits (with
+/// AOVs).
 fn assert_drivers_agree(scene: &str, overrides: &[(&str, &str)]) -> Vec<u32> {
-    let (scalar, scalar_stats) = render(scene, overrides, &SCALAR);
-    let (batched, batched_stats) = render(scene, overrides, &BATCHED);
-    let differing = scalar.iter().zip(&batched).filter(|(a, b)| a != b).count();
-    assert_eq!(
-        (scalar.len(), differing),
-        (batched.len(), 0),
-        "{scene} {overrides:?}: {differing} values differ"
-    );
-    assert_eq!(
-        scalar_stats.rays, batched_stats.rays,
-        "{scene} {overrides:?}"
-    );
-    assert_eq!(scalar_stats.rejected, batched_stats.rejected);
-    scalar
+    let mut films = vec![];
+    for aovs in ["albedo,normal,depth,samples", "none"] {
+        let mut overrides = overrides.to_vec();
+        overrides.push(("aovs", aovs));
+        let (scalar, scalar_stats) = render(scene, &overrides, &SCALAR);
+        let (batched, batched_stats) = render(scene, &overrides, &BATCHED);
+        let differing = scalar.iter().zip(&batched).filter(|(a, b)| a != b).count();
+        assert_eq!(
+            (scalar.len(), differing),
+            (batched.len(), 0),
+            "{scene} {overrides:?}: {differing} values differ"
+        );
+        assert_eq!(
+            scalar_stats.rays, batched_stats.rays,
+            "{scene} {overrides:?}"
+        );
+        assert_eq!(scalar_stats.rejected, batched_stats.rejected);
+        films.push(scalar);
+    }
+    films.swap_remove(0)
 }
 
 #[test]
@@ -195,6 +197,44 @@ fn drivers_agree_where_the_light_density_needs_f64() {
     for accel in backends() {
         let film = assert_drivers_agree(scene, &[("accel", accel), ("resolution", "64x48")]);
         assert!(film.iter().any(|&b| f32::from_bits(b) > 0.1));
+    }
+    std::fs::remove_file(&path).expect("the scratch scene");
+}
+
+#[test]
+fn drivers_agree_where_flat_and_other_lambert_surfaces_meet() {
+    // Around the Cornell box's flat one-sided walls (the receiver pass's
+    // vertices): a two-sided rectangle, seen from both sides; a one-sided
+    // one facing away from the camera, whose back scatters nothing; a
+    // textured one and a sphere, which the pass leaves to
+    // `Scene::interaction`. All of them meet in one batch.
+    let path = scaled_cornell(1.0);
+    let mut text = std::fs::read_to_string(&path).expect("the scratch scene");
+    let checker = crate_path("scenes/textures/checker.png");
+    text.push_str(&format!(
+        "\n[materials.both]\nreflectance = [0.6, 0.5, 0.4]\ntwo_sided = true\n\
+         [materials.checker]\nreflectance = {checker:?}\n\
+         [[shape]]\nname = \"two-sided\"\ntype = \"rectangle\"\nmaterial = \"both\"\n\
+         transform = {{ scale = 0.3, rotate = {{ axis = [0, 1, 0], degrees = 70 }}, translate = [-0.4, -0.3, 0.2] }}\n\
+         [[shape]]\nname = \"away\"\ntype = \"rectangle\"\nmaterial = \"white\"\n\
+         transform = {{ scale = 0.25, rotate = {{ axis = [0, 1, 0], degrees = 180 }}, translate = [0.45, 0.4, 0.3] }}\n\
+         [[shape]]\nname = \"textured\"\ntype = \"rectangle\"\nmaterial = \"checker\"\n\
+         transform = {{ scale = 0.3, rotate = {{ axis = [1, 0, 0], degrees = -30 }}, translate = [0.3, -0.5, -0.3] }}\n\
+         [[shape]]\nname = \"ball\"\ntype = \"sphere\"\nradius = 0.2\nmaterial = \"white\"\n\
+         transform = {{ translate = [0, 0.3, -0.2] }}\n"
+    ));
+    std::fs::write(&path, text).expect("the scratch scene");
+    let scene = path.to_str().expect("a UTF-8 path");
+    for accel in backends() {
+        for sampler in ["independent", "qmc"] {
+            let overrides = [
+                ("accel", accel),
+                ("sampler", sampler),
+                ("resolution", "48x40"),
+            ];
+            let film = assert_drivers_agree(scene, &overrides);
+            assert!(film.iter().any(|&b| f32::from_bits(b) > 0.1));
+        }
     }
     std::fs::remove_file(&path).expect("the scratch scene");
 }

@@ -450,7 +450,7 @@ impl<'a> LocalBsdf<'a> {
 
     /// What [`LocalBsdf::eval_pdf`] reads when the BxDF is one Lambert
     /// lobe (`None` otherwise), for kernels that evaluate many receivers
-    /// at once with the same operations (`integrator::light_lanes`).
+    /// at once with the same operations (`integrator::vertex_lanes`).
     #[inline]
     pub fn lambert_view(&self) -> Option<LambertView> {
         match self.bxdf {

@@ -84,6 +84,7 @@ use super::direct::mis_weights;
 use super::estimate::{
     LightDraw, MisWeights, ShadowTest, emission_found, environment_found, light_sample,
 };
+use super::vertex_lanes::FlatReceiver;
 use super::{BatchContext, CameraBatch, Integrator, LiSample, RayKind, TraceContext};
 use crate::accel::Accel;
 use crate::bxdf::{BsdfSample, LocalBsdf, TransportMode};
@@ -374,16 +375,7 @@ impl PathState {
                 return true;
             }
             Scattered::Later => {
-                // What `scattered_later` completes: a non-delta reflection.
-                self.prev = Some(Previous {
-                    ctx,
-                    p_b: Some(0.0),
-                });
-                self.scatter = Some(Scatter {
-                    weight: Rgb::BLACK,
-                    eta_squared: None,
-                    u_rr,
-                });
+                self.defer_scatter(ctx, u_rr);
                 return true;
             }
         };
@@ -399,6 +391,56 @@ impl PathState {
             u_rr,
         });
         true
+    }
+
+    /// [`PathState::shade`] for a hit the batched driver's receiver pass
+    /// prepared as a flat Lambert vertex ([`FlatReceiver`]): the same
+    /// steps and draws, with what `Scene::interaction` and `Scene::bsdf`
+    /// give there — no emission (no light emits from the shape), the
+    /// default AOVs (the pass runs only without AOVs), one light sample —
+    /// and `queue(light draw, BSDF sample's 2D draw)` in place of the
+    /// driver's queries: it queues the vertex, whose BSDF sample is
+    /// computed later ([`Scattered::Later`]).
+    #[inline]
+    pub(super) fn shade_flat(
+        &mut self,
+        vertex: &FlatReceiver,
+        cx: &mut TraceContext<'_>,
+        params: &PathParams,
+        queue: impl FnOnce(LightDraw, Vec2),
+    ) -> bool {
+        debug_assert_eq!(params.mis.n_light, 1, "flat vertices take one light sample");
+        self.segments += 1;
+        // The emission found there, black, added as `shade` adds it.
+        self.l += self.beta * Rgb::BLACK;
+        if self.segments >= params.max_depth || !vertex.scatters {
+            return false;
+        }
+        self.nee = Rgb::BLACK;
+        let light = LightDraw::next(cx);
+        // The lobe choice: one lobe, drawn and not read.
+        let _ = cx.sampler.next_1d();
+        let u = cx.sampler.next_2d();
+        let u_rr = cx.sampler.next_1d();
+        queue(light, u);
+        self.defer_scatter(vertex.ctx, u_rr);
+        true
+    }
+
+    /// What a vertex keeps when its driver computes its BSDF sample later
+    /// ([`Scattered::Later`]): the light context, and the placeholders of
+    /// a non-delta reflection, which `scattered_later` completes.
+    #[inline]
+    fn defer_scatter(&mut self, ctx: LightSampleContext, u_rr: f32) {
+        self.prev = Some(Previous {
+            ctx,
+            p_b: Some(0.0),
+        });
+        self.scatter = Some(Scatter {
+            weight: Rgb::BLACK,
+            eta_squared: None,
+            u_rr,
+        });
     }
 
     /// Completes a vertex whose BSDF sample the driver computed later

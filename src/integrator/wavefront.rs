@@ -8,12 +8,18 @@
 //!
 //! 1. their next segments (the camera rays in the first round, coherent;
 //!    continuations after) through [`Accel::intersect_batch`];
-//! 2. [`PathState::shade`] on each hit or miss, which queues the vertex's
-//!    shadow tests (lane, contribution, ray) and drops the paths that end;
-//!    a Lambert vertex is queued whole instead — its light sample from an
-//!    area light and its BSDF sample — and finished with the others eight
-//!    lanes at a time ([`super::vertex_lanes`]), which adds its shadow test
-//!    to the queue and its continuation to the path;
+//! 2. the receiver pass ([`VertexLanes::prepare_receivers`]): every hit on
+//!    a flat, non-emitting Lambert surface becomes a vertex in the lanes,
+//!    eight at a time — its ωo, spawn origin, frame and BSDF — where the
+//!    render sends all light samples to the lanes; then, per hit or miss,
+//!    [`PathState::shade_flat`] on those (the draws, the light pick, the
+//!    queueing) and [`PathState::shade`] on the others, which queues the
+//!    vertex's shadow tests (lane, contribution, ray) and drops the paths
+//!    that end. A Lambert vertex is queued whole instead — its light
+//!    sample from an area light and its BSDF sample — in its hit's slot,
+//!    and finished with the others eight lanes at a time
+//!    ([`super::vertex_lanes`]), which adds its shadow test to the queue
+//!    and its continuation to the path;
 //! 3. the queued shadow rays through [`Accel::occluded_batch`] (coherent in
 //!    the first round: from nearby points toward the lights), each visible
 //!    contribution added to its path's [`PathState::nee`] in queue order —
@@ -40,7 +46,7 @@ use std::cell::RefCell;
 use super::TraceContext;
 use super::estimate::MisWeights;
 use super::path::{LightQuery, PathParams, PathState, ScatterQuery, Scattered, VertexDriver};
-use super::vertex_lanes::{self, Route, VertexLanes};
+use super::vertex_lanes::{self, FlatSurfaces, Route, VertexLanes};
 use super::{BatchContext, CameraBatch, RayKind};
 use crate::accel::{Coherence, Hit, SurfaceHit, surface_hits};
 use crate::color::Rgb;
@@ -66,8 +72,11 @@ struct Buffers {
     tests: Vec<(u32, Rgb)>,
     shadow_rays: Vec<Ray>,
     occluded: Vec<bool>,
-    /// Lambert vertices finished several at a time (`vertex_lanes`).
+    /// Lambert vertices finished several at a time (`vertex_lanes`), one
+    /// slot per hit of the round.
     lanes: VertexLanes,
+    /// The scene's surfaces whose hits the lanes prepare themselves.
+    flat: FlatSurfaces,
 }
 
 /// The batched driver's answers to one vertex's queries: light samples
@@ -76,6 +85,8 @@ struct Buffers {
 /// `VertexLanes::resolve`, anything else computed at once.
 struct Batched<'b> {
     mis: &'b MisWeights,
+    /// The vertex's slot (its hit's index in the round) and lane.
+    slot: usize,
     lane: u32,
     tests: &'b mut Vec<(u32, Rgb)>,
     shadow_rays: &'b mut Vec<Ray>,
@@ -105,7 +116,8 @@ impl VertexDriver for Batched<'_> {
         match query.bsdf.lambert_view() {
             Some(view) => {
                 let light = self.light.take();
-                self.queued.push(self.lane, query.it, &view, query.u, light);
+                self.queued
+                    .push(self.slot, self.lane, query.it, &view, query.u, light);
                 Scattered::Later
             }
             None => {
@@ -140,7 +152,11 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
         shadow_rays,
         occluded,
         lanes: queued,
+        flat,
     } = b;
+    flat.fill(scene, &params.mis);
+    // The first hits' AOVs read their `Interaction`.
+    let aovs = cx.settings.aovs.any();
     let lanes = batch.len();
     paths.clear();
     paths.extend(batch.rays.iter().map(|&ray| PathState::new(ray)));
@@ -172,32 +188,52 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
         shadow_rays.clear();
         let (rays, hits) = (&rays[..n], &hits[..n]);
         surface_hits(&scene.geometry, rays, hits, surfaces);
+        queued.begin(n);
+        if !(aovs && kind == RayKind::Camera) {
+            queued.prepare_receivers(scene, flat, rays, hits, surfaces);
+        }
         let mut kept = 0;
         for k in 0..n {
             let lane = live[k];
             let i = lane as usize;
-            let (ray, hit) = (&rays[k], &hits[k]);
-            // Built in place (no `Option` of a moved value): copying the
-            // `Interaction` just written read it with wider loads than its
-            // stores, which waits for the stores to retire (measured: 7% of
-            // this loop's time in `perf annotate`).
-            let interaction;
-            let it = if hit.is_hit() {
-                interaction = scene.interaction(ray, &surfaces[k]);
-                Some(&interaction)
-            } else {
-                None
-            };
             let mut tcx = cx.sample(&mut samplers[i], pixels[i]);
-            let mut driver = Batched {
-                mis: &params.mis,
-                lane,
-                tests,
-                shadow_rays,
-                queued,
-                light: None,
+            let pending = if let Some(vertex) = queued.receiver(k) {
+                paths[i].shade_flat(&vertex, &mut tcx, &params, |light, u| {
+                    let light = match vertex_lanes::route_lambert(scene, light) {
+                        Route::Lanes(pmf, draw) => Some((pmf, draw)),
+                        Route::Nothing => None,
+                        Route::Scalar => {
+                            unreachable!(
+                                "flat vertices are enabled only with lights the lanes sample"
+                            )
+                        }
+                    };
+                    queued.queue(k, lane, u, light);
+                })
+            } else {
+                let (ray, hit) = (&rays[k], &hits[k]);
+                // Built in place (no `Option` of a moved value): copying the
+                // `Interaction` just written read it with wider loads than
+                // its stores, which waits for the stores to retire
+                // (measured: 7% of this loop's time in `perf annotate`).
+                let interaction;
+                let it = if hit.is_hit() {
+                    interaction = scene.interaction(ray, &surfaces[k]);
+                    Some(&interaction)
+                } else {
+                    None
+                };
+                let mut driver = Batched {
+                    mis: &params.mis,
+                    slot: k,
+                    lane,
+                    tests,
+                    shadow_rays,
+                    queued,
+                    light: None,
+                };
+                paths[i].shade(it, &mut tcx, &params, &mut driver)
             };
-            let pending = paths[i].shade(it, &mut tcx, &params, &mut driver);
             if pending {
                 live[kept] = lane;
                 kept += 1;
@@ -217,7 +253,6 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
                 },
                 |lane, sample| paths[lane as usize].scattered_later(sample),
             );
-            queued.clear();
         }
         // 3. Resolve the shadow rays.
         if !tests.is_empty() {

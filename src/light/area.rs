@@ -344,10 +344,17 @@ impl AreaLight {
         }
     }
 
+    /// Whether its points are sampled by area ([`AreaSampling::Area`]),
+    /// the strategy [`AreaLight::lane_draw`] prepares.
+    #[inline]
+    pub fn samples_by_area(&self) -> bool {
+        self.sampling == AreaSampling::Area
+    }
+
     /// The first steps of `AreaLight::sample_li` for the area strategy
     /// — the radiance test and the triangle's alias pick — with what the
     /// rest reads, so that a kernel can finish many samples at once with
-    /// the same operations (`integrator::light_lanes`).
+    /// the same operations (`integrator::vertex_lanes`).
     #[inline]
     pub fn lane_draw(&self, u: Vec2) -> AreaLaneDraw {
         if self.sampling != AreaSampling::Area {

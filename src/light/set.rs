@@ -126,6 +126,14 @@ impl LightSet {
             .find(|&i| covers(&self.lights[i], prim_id))
     }
 
+    /// Whether some light emits from a primitive of shape `geom_id`.
+    #[inline]
+    pub fn emits_from_shape(&self, geom_id: u32) -> bool {
+        self.by_shape
+            .get(geom_id as usize)
+            .is_some_and(|lights| !lights.is_empty())
+    }
+
     /// Indices of the lights at infinity (environment lights).
     #[inline]
     pub fn infinite(&self) -> &[usize] {

@@ -449,6 +449,15 @@ impl Material {
         }
     }
 
+    /// The BxDF when it is the same at every point (no image texture).
+    #[inline]
+    pub fn fixed_bxdf(&self) -> Option<&Bxdf> {
+        match &self.model {
+            Model::Fixed(b) => Some(b),
+            _ => None,
+        }
+    }
+
     /// Whether the material scatters at all.
     pub fn scatters(&self) -> bool {
         !matches!(self.model, Model::None)

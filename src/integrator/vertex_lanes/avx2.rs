@@ -1,7 +1,8 @@
 //! The vertex kernels compiled with AVX2 enabled (x86-64; elsewhere, and
 //! on CPUs without it, only the baseline instantiation runs).
 //!
-//! [`super::finish_light`] and [`super::finish_scatter`] are plain safe
+//! [`super::finish_light`], [`super::finish_scatter`] and
+//! [`super::prepare_receiver`] are plain safe
 //! Rust over eight-lane arrays ([`crate::lanes`]); built for the crate's
 //! SSE2 baseline each eight-lane operation is two 128-bit instructions,
 //! built inside a `#[target_feature(enable = "avx2")]` function it is one
@@ -21,6 +22,7 @@
 
 use super::{Chunk, LaneExtra, LightDone, ScatterDone};
 use crate::integrator::estimate::MisWeights;
+use crate::lanes::{M8, V8};
 
 /// Proof that this CPU has AVX2. Only [`Avx2::detect`] makes one.
 #[derive(Clone, Copy, Debug)]
@@ -63,6 +65,16 @@ impl Avx2 {
         #[cfg(not(target_arch = "x86_64"))]
         super::finish_scatter(c, extra)
     }
+
+    /// [`super::prepare_receiver`], built for AVX2.
+    #[inline]
+    pub(super) fn prepare_receiver(self, c: &mut Chunk, d: V8, one_sided: M8) {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as in `finish_light`.
+        return unsafe { prepare_receiver_avx2(c, d, one_sided) };
+        #[cfg(not(target_arch = "x86_64"))]
+        super::prepare_receiver(c, d, one_sided)
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -77,10 +89,16 @@ unsafe fn finish_scatter_avx2(c: &Chunk, extra: &[LaneExtra]) -> ScatterDone {
     super::finish_scatter(c, extra)
 }
 
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn prepare_receiver_avx2(c: &mut Chunk, d: V8, one_sided: M8) {
+    super::prepare_receiver(c, d, one_sided);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lanes::{F8, LANES, M8, V8};
+    use crate::lanes::{F8, LANES, M8};
     use crate::render::Strategy;
 
     /// A deterministic stream of values: mostly in [−2, 2), some at the
@@ -126,6 +144,10 @@ mod tests {
 
     fn chunk(v: &mut Values) -> Chunk {
         Chunk {
+            queued: M8::from_fn(|_| true),
+            flat: v.m8(),
+            scatters: v.m8(),
+            ctx_n: v.v8(),
             p: v.v8(),
             p_error: V8::new(v.f8().abs(), v.f8().abs(), v.f8().abs()),
             hit_ng: v.v8(),
@@ -227,5 +249,53 @@ mod tests {
             lit * 50 > lanes && scattered * 4 > lanes,
             "{lit} {scattered} of {lanes}"
         );
+    }
+
+    /// The receiver pass's outputs as bits: the masks, and the values in
+    /// the lanes that scatter (a path reads nothing else of a flat
+    /// vertex; the others may hold NaNs whose sign differs with the
+    /// instructions chosen).
+    fn receiver_outputs(c: &Chunk) -> Vec<u32> {
+        let mut out = vec![];
+        for i in 0..LANES {
+            out.extend([c.flat.0[i], c.scatters.0[i]]);
+            if c.scatters.get(i) {
+                out.push(c.origin_below.0[i]);
+                for v in [c.origin, c.ctx_n, c.s, c.t, c.n, c.ng] {
+                    out.extend(v.get(i).to_array().map(f32::to_bits));
+                }
+                out.extend([c.go.0[i].to_bits(), c.wo_z.0[i].to_bits()]);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn avx2_and_baseline_receiver_passes_give_the_same_bits() {
+        let Some(avx2) = Avx2::detect() else {
+            return;
+        };
+        let mut v = Values(11);
+        let mut scattering = 0;
+        for _ in 0..4000 {
+            let c = chunk(&mut v);
+            let (d, one_sided) = (v.v8(), v.m8());
+            let (mut base, mut wide) = (c, c);
+            super::super::prepare_receiver_baseline(&mut base, d, one_sided);
+            avx2.prepare_receiver(&mut wide, d, one_sided);
+            let expected = receiver_outputs(&base);
+            assert_eq!(expected, receiver_outputs(&wide), "{c:?} {d:?}");
+            scattering += (0..LANES).filter(|&i| base.scatters.get(i)).count();
+            // Negative control: the reversed ray in lane 0 sees the other
+            // side (ωo·ng, non-zero there, changes sign).
+            if base.scatters.get(0) {
+                let mut moved = c;
+                let mut d2 = d;
+                d2.set(0, -d.get(0));
+                avx2.prepare_receiver(&mut moved, d2, one_sided);
+                assert_ne!(expected, receiver_outputs(&moved), "{c:?}");
+            }
+        }
+        assert!(scattering * 8 > 4000 * LANES, "{scattering}");
     }
 }

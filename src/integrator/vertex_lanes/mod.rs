@@ -21,24 +21,39 @@
 //! does them: a light density that is not a normal f32 (recomputed in
 //! f64), and a shadow or continuation ray that leaves on the other side of
 //! the surface than the vertex's precomputed origin.
+//!
+//! The queue has one slot per hit of the round. Before the scalar loop, the
+//! receiver pass ([`VertexLanes::prepare_receivers`]) fills the slots of
+//! hits on flat Lambert surfaces ([`flat`]) itself, eight lanes at a time,
+//! with what `Scene::interaction`, `Scene::bsdf` and [`VertexLanes::push`]
+//! would give them; the loop then only draws and picks for them
+//! (`PathState::shade_flat`, [`VertexLanes::queue`]). Callgrind, Cornell
+//! box, independent sampler, `--spp 4` − `--spp 2`: 8,522 → 7,219
+//! instructions a sample (−15.3%), 1.11× faster on one thread
+//! (`docs/benchmarks.md`, "The receiver pass").
 
 mod avx2;
+mod flat;
 
 use std::f32::consts::FRAC_PI_4;
 
 use avx2::Avx2;
+pub(super) use flat::FlatSurfaces;
 
 use glam::{Vec2, Vec3};
 
-use super::estimate::MisWeights;
+use super::estimate::{LightDraw, MisWeights};
 use super::path::LightQuery;
+use crate::accel::{Hit, SurfaceHit};
 use crate::bxdf::LambertView;
 use crate::color::Rgb;
 use crate::geometry::Ray;
 use crate::geometry::float::gamma;
 use crate::geometry::spawn::{SHADOW_EPSILON, offset_ray_origin};
 use crate::lanes::{D8, F8, LANES, M8, V8};
-use crate::light::{AreaLaneDraw, AreaTriangleDraw, Light, area_pdf_f64_as_f32};
+use crate::light::{
+    AreaLaneDraw, AreaTriangleDraw, Light, LightSampleContext, area_pdf_f64_as_f32,
+};
 use crate::render::Strategy;
 use crate::sampling::sin_cos_quarter_turn;
 use crate::scene::{Interaction, Scene};
@@ -64,22 +79,37 @@ pub(super) fn route(scene: &Scene, query: &LightQuery<'_, '_>, mis: &MisWeights)
     if !mis.samples_area_lights() || mis.n_light != 1 || !query.bsdf.is_lambert() {
         return Route::Scalar;
     }
-    let Some((chosen, light)) = scene.lights.sample(query.u.pick) else {
+    route_lambert(scene, query.u)
+}
+
+/// [`route`] for a Lambert vertex under such a strategy, with the light
+/// draw `u`.
+#[inline]
+pub(super) fn route_lambert(scene: &Scene, u: LightDraw) -> Route {
+    let Some((chosen, light)) = scene.lights.sample(u.pick) else {
         return Route::Nothing;
     };
     let Light::Area(area) = light else {
         return Route::Scalar;
     };
-    match area.lane_draw(query.u.point) {
+    match area.lane_draw(u.point) {
         AreaLaneDraw::Ready(draw) => Route::Lanes(chosen.pmf, draw),
         AreaLaneDraw::Nothing => Route::Nothing,
         AreaLaneDraw::Scalar => Route::Scalar,
     }
 }
 
-/// [`LANES`] queued vertices' inputs, one lane each.
+/// The inputs of [`LANES`] slots (hits of the round), one lane each.
 #[derive(Clone, Copy, Debug, Default)]
 struct Chunk {
+    /// Slots queued as Lambert vertices.
+    queued: M8,
+    /// Slots the receiver pass made flat Lambert vertices
+    /// ([`flat`]), those of them whose BSDF scatters toward ωo, and their
+    /// light-context normal (`ng` on ωo's side).
+    flat: M8,
+    scatters: M8,
+    ctx_n: V8,
     /// The receiver: `hit.p`, `hit.p_error`, `hit.ng`.
     p: V8,
     p_error: V8,
@@ -125,14 +155,30 @@ struct LaneExtra {
     area: f64,
 }
 
-/// A queue of Lambert vertices waiting for [`VertexLanes::resolve`];
-/// reused batch after batch. The chunks are never cleared, only
-/// overwritten lane by lane (`extra` says how many lanes are queued): a
-/// fresh zeroed chunk per [`LANES`] vertices cost more than filling it.
+/// One slot per hit of a round ([`VertexLanes::begin`]): its Lambert
+/// vertex, if queued, waits there for [`VertexLanes::resolve`]. Reused
+/// batch after batch: the chunks are never cleared, only their masks, and
+/// overwritten lane by lane (a fresh zeroed chunk per [`LANES`] vertices
+/// cost more than filling it).
 #[derive(Debug, Default)]
 pub(super) struct VertexLanes {
     chunks: Vec<Chunk>,
+    /// Per slot.
     extra: Vec<LaneExtra>,
+    /// Slots in this round.
+    slots: usize,
+    /// Slots queued.
+    queued: usize,
+}
+
+/// A flat Lambert vertex the receiver pass prepared
+/// ([`VertexLanes::receiver`]): what the path reads of it.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct FlatReceiver {
+    /// Whether its BSDF scatters toward ωo (`Scene::bsdf` is `Some`).
+    pub(super) scatters: bool,
+    /// Its light-sample context (`Interaction::light_context`).
+    pub(super) ctx: LightSampleContext,
 }
 
 /// The finished light samples of one chunk.
@@ -160,46 +206,104 @@ struct ScatterDone {
 }
 
 impl VertexLanes {
-    /// Empties the queue (the chunks stay, to be overwritten).
-    pub(super) fn clear(&mut self) {
-        self.extra.clear();
+    /// Starts a round of `slots` hits, none queued.
+    pub(super) fn begin(&mut self, slots: usize) {
+        let chunks = slots.div_ceil(LANES);
+        if self.chunks.len() < chunks {
+            self.chunks.resize(chunks, Chunk::default());
+        }
+        for c in &mut self.chunks[..chunks] {
+            c.queued = M8::default();
+            c.flat = M8::default();
+            c.lit = M8::default();
+        }
+        if self.extra.len() < slots {
+            self.extra.resize(slots, LaneExtra { lane: 0, area: 0.0 });
+        }
+        self.slots = slots;
+        self.queued = 0;
     }
 
     /// Whether nothing is queued.
     pub(super) fn is_empty(&self) -> bool {
-        self.extra.is_empty()
+        self.queued == 0
     }
 
-    /// Queues the vertex `it` of lane `lane`: its Lambert BSDF `bsdf`, its
-    /// BSDF sample's 2D draw `u`, and its light sample if `light` holds
-    /// one (the chosen light's probability and the triangle draw).
-    pub(super) fn push(
+    /// The receiver pass: makes every hit of the round that `surfaces`
+    /// says is on a flat Lambert surface ([`flat`]) a prepared vertex —
+    /// what `Scene::interaction`, `Scene::bsdf` and [`VertexLanes::push`]
+    /// would give it, eight lanes at a time. `rays`, `hits` and `hit_at`
+    /// are the round's, one per slot.
+    pub(super) fn prepare_receivers(
         &mut self,
+        scene: &Scene,
+        surfaces: &FlatSurfaces,
+        rays: &[Ray],
+        hits: &[Hit],
+        hit_at: &[SurfaceHit],
+    ) {
+        let avx2 = Avx2::detect();
+        let n = self.slots.min(rays.len()).min(hits.len()).min(hit_at.len());
+        for (j, c) in self.chunks[..n.div_ceil(LANES)].iter_mut().enumerate() {
+            let base = j * LANES;
+            let mut d = V8::default();
+            let mut one_sided = M8::default();
+            for i in 0..LANES.min(n - base) {
+                let k = base + i;
+                if !hits[k].is_hit() {
+                    continue;
+                }
+                let h = &hit_at[k];
+                let Some(m) = surfaces.material(scene, h.geom_id, h.prim_id) else {
+                    continue;
+                };
+                c.flat.set(i, true);
+                d.set(i, rays[k].d);
+                c.p.set(i, h.p);
+                c.p_error.set(i, h.p_error);
+                c.hit_ng.set(i, h.ng);
+                c.f.set(i, Vec3::new(m.f.r, m.f.g, m.f.b));
+                one_sided.set(i, m.one_sided);
+            }
+            if c.flat.any() {
+                match avx2 {
+                    Some(avx2) => avx2.prepare_receiver(c, d, one_sided),
+                    None => prepare_receiver_baseline(c, d, one_sided),
+                }
+            }
+        }
+    }
+
+    /// Slot `slot`'s flat Lambert vertex, if the receiver pass prepared
+    /// one.
+    #[inline]
+    pub(super) fn receiver(&self, slot: usize) -> Option<FlatReceiver> {
+        let (c, i) = (&self.chunks[slot / LANES], slot % LANES);
+        c.flat.get(i).then(|| FlatReceiver {
+            scatters: c.scatters.get(i),
+            ctx: LightSampleContext {
+                p: c.p.get(i),
+                n: Some(c.ctx_n.get(i)),
+                p_error: c.p_error.get(i),
+            },
+        })
+    }
+
+    /// Queues slot `slot`'s prepared vertex ([`VertexLanes::receiver`])
+    /// for lane `lane`: its BSDF sample's 2D draw `u`, and its light
+    /// sample if `light` holds one (the chosen light's probability and the
+    /// triangle draw).
+    #[inline]
+    pub(super) fn queue(
+        &mut self,
+        slot: usize,
         lane: u32,
-        it: &Interaction,
-        bsdf: &LambertView,
         u: Vec2,
         light: Option<(f32, AreaTriangleDraw)>,
     ) {
-        let k = self.extra.len();
-        let i = k % LANES;
-        if k / LANES == self.chunks.len() {
-            self.chunks.push(Chunk::default());
-        }
-        let c = &mut self.chunks[k / LANES];
-        let (origin, below) = it.spawn_origin();
-        c.p.set(i, it.hit.p);
-        c.p_error.set(i, it.hit.p_error);
-        c.hit_ng.set(i, it.hit.ng);
-        c.origin.set(i, origin);
-        c.origin_below.set(i, below);
-        c.f.set(i, Vec3::new(bsdf.f.r, bsdf.f.g, bsdf.f.b));
-        c.s.set(i, bsdf.s);
-        c.t.set(i, bsdf.t);
-        c.n.set(i, bsdf.n);
-        c.ng.set(i, bsdf.ng);
-        c.go.0[i] = bsdf.go;
-        c.wo_z.0[i] = bsdf.wo_z;
+        let i = slot % LANES;
+        let c = &mut self.chunks[slot / LANES];
+        c.queued.set(i, true);
         c.su0.0[i] = u.x;
         c.su1.0[i] = u.y;
         let mut area = 0.0;
@@ -218,7 +322,38 @@ impl VertexLanes {
             c.pmf.0[i] = pmf;
             area = draw.area;
         }
-        self.extra.push(LaneExtra { lane, area });
+        self.extra[slot] = LaneExtra { lane, area };
+        self.queued += 1;
+    }
+
+    /// Queues the vertex `it` in slot `slot` for lane `lane` (one the
+    /// receiver pass did not prepare): its Lambert BSDF `bsdf`, then as
+    /// [`VertexLanes::queue`].
+    pub(super) fn push(
+        &mut self,
+        slot: usize,
+        lane: u32,
+        it: &Interaction,
+        bsdf: &LambertView,
+        u: Vec2,
+        light: Option<(f32, AreaTriangleDraw)>,
+    ) {
+        let i = slot % LANES;
+        let c = &mut self.chunks[slot / LANES];
+        let (origin, below) = it.spawn_origin();
+        c.p.set(i, it.hit.p);
+        c.p_error.set(i, it.hit.p_error);
+        c.hit_ng.set(i, it.hit.ng);
+        c.origin.set(i, origin);
+        c.origin_below.set(i, below);
+        c.f.set(i, Vec3::new(bsdf.f.r, bsdf.f.g, bsdf.f.b));
+        c.s.set(i, bsdf.s);
+        c.t.set(i, bsdf.t);
+        c.n.set(i, bsdf.n);
+        c.ng.set(i, bsdf.ng);
+        c.go.0[i] = bsdf.go;
+        c.wo_z.0[i] = bsdf.wo_z;
+        self.queue(slot, lane, u, light);
     }
 
     /// Finishes every queued vertex, in queue order: `light(lane,
@@ -233,9 +368,13 @@ impl VertexLanes {
         mut scatter: impl FnMut(u32, Option<(Ray, Rgb, f32)>),
     ) {
         let avx2 = Avx2::detect();
-        for (c, extra) in self.chunks.iter().zip(self.extra.chunks(LANES)) {
-            // Lanes past `extra` hold an earlier batch's vertices: their
+        let slots = &self.extra[..self.slots];
+        for (c, extra) in self.chunks.iter().zip(slots.chunks(LANES)) {
+            // Lanes not queued hold other or earlier vertices: their
             // results are computed and ignored.
+            if !c.queued.any() {
+                continue;
+            }
             if c.lit.any() {
                 let done = match avx2 {
                     Some(avx2) => avx2.finish_light(c, extra, mis),
@@ -255,6 +394,9 @@ impl VertexLanes {
                 None => finish_scatter_baseline(c, extra),
             };
             for (i, e) in extra.iter().enumerate() {
+                if !c.queued.get(i) {
+                    continue;
+                }
                 let sample = done.ok.get(i).then(|| {
                     let w = done.weight.get(i);
                     let ray = Ray::new(done.o.get(i), done.wi.get(i));
@@ -270,6 +412,12 @@ impl VertexLanes {
 #[inline(never)]
 fn finish_light_baseline(c: &Chunk, extra: &[LaneExtra], mis: &MisWeights) -> LightDone {
     finish_light(c, extra, mis)
+}
+
+/// [`prepare_receiver`] for the crate's baseline instruction set.
+#[inline(never)]
+fn prepare_receiver_baseline(c: &mut Chunk, d: V8, one_sided: M8) {
+    prepare_receiver(c, d, one_sided);
 }
 
 /// [`finish_scatter`] for the crate's baseline instruction set.
@@ -312,7 +460,8 @@ fn finish_scatter(c: &Chunk, extra: &[LaneExtra]) -> ScatterDone {
     // `cos_factor` with ωi's local z = z.
     let gi = wi.dot(c.ng);
     let sides_agree = !(c.go * gi).gt(zero).ne((c.wo_z * z).gt(zero));
-    let ok = !c.wo_z.eq(zero) & !z.eq(zero) & !gi.eq(zero) & gi.is_finite() & sides_agree;
+    let ok =
+        c.queued & !c.wo_z.eq(zero) & !z.eq(zero) & !gi.eq(zero) & gi.is_finite() & sides_agree;
     let cos_i = z.abs();
     // `BsdfSample::weight`: f|cos|·(1/p), black for p = 0.
     let inv_pdf = one / pdf;
@@ -419,21 +568,64 @@ fn finish_light(c: &Chunk, extra: &[LaneExtra], mis: &MisWeights) -> LightDone {
     let o = origin_toward(c, to_light, ok, extra.len());
     // The far end, offset off the light toward the origin
     // (`offset_ray_origin` with the side given by (o − p)·n).
-    let d_off = light_n.abs().dot(p_error);
     let back = (o - p).dot(light_n).lt(zero);
-    let side = V8::select(back, -light_n, light_n);
-    let po = p + side.scale(d_off);
-    let target = V8::new(
-        step_away(po.x, side.x),
-        step_away(po.y, side.y),
-        step_away(po.z, side.z),
-    );
+    let target = offset_origin(p, p_error, light_n, back);
     LightDone {
         ok,
         contribution,
         o,
         d: target - o,
     }
+}
+
+/// The receiver pass's lane work for the flat lanes of `c` (their `p`,
+/// `p_error`, `hit_ng` and `f` gathered, `d` their rays' directions,
+/// `one_sided` their materials'): what `Scene::interaction` and
+/// `Bsdf::at`'s flat branch compute ([`flat`]). Inlined into its two
+/// instantiations.
+#[inline(always)]
+fn prepare_receiver(c: &mut Chunk, d: V8, one_sided: M8) {
+    let zero = F8::splat(0.0);
+    let one = F8::splat(1.0);
+    // `Interaction`: ωo = −d·(1/√(d·d)) (glam's `normalize`), cos θo
+    // against `hit.ng` (= ng: no shading normal flips it), the origin on
+    // ωo's side, the light-context normal on it.
+    let wo = -d.scale(one / d.dot(d).sqrt());
+    let go = wo.dot(c.hit_ng);
+    let below = go.lt(zero);
+    c.origin = offset_origin(c.p, c.p_error, c.hit_ng, below);
+    c.origin_below = below;
+    c.ctx_n = V8::select(go.gt(zero), c.hit_ng, -c.hit_ng);
+    // `Bsdf::at`: a finite, non-zero ωo·ng, not on a one-sided back; the
+    // frame of `Frame::from_normal` (Duff et al. 2017) around ng, ωo's
+    // local z = ωo·ng.
+    let abs_go = go.abs();
+    c.scatters =
+        c.flat & abs_go.gt(zero) & abs_go.lt(F8::splat(f32::INFINITY)) & !(one_sided & below);
+    let n = c.hit_ng;
+    let sign = one.copysign(n.z);
+    let a = F8::splat(-1.0) / (sign + n.z);
+    let b = n.x * n.y * a;
+    c.s = V8::new(one + sign * n.x * n.x * a, sign * b, -sign * n.x);
+    c.t = V8::new(b, sign + n.y * n.y * a, -n.y);
+    c.n = n;
+    c.ng = n;
+    c.go = go;
+    c.wo_z = go;
+}
+
+/// `offset_ray_origin_to(p, p_error, ng, below)` lane by lane: `p` moved
+/// by the error bound along ±ng, then one float step further out.
+#[inline(always)]
+fn offset_origin(p: V8, p_error: V8, ng: V8, below: M8) -> V8 {
+    let d = ng.abs().dot(p_error);
+    let side = V8::select(below, -ng, ng);
+    let po = p + side.scale(d);
+    V8::new(
+        step_away(po.x, side.x),
+        step_away(po.y, side.y),
+        step_away(po.z, side.z),
+    )
 }
 
 /// `Interaction::origin_toward` for the `ok` lanes among the first
