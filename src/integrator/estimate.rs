@@ -240,7 +240,27 @@ pub fn emission_found(
 /// Radiance of the lights at infinity along the escaped BSDF-sampled ray
 /// `d` from `ctx`, each weighted with its own light density (selection ×
 /// `pdf_li`), as [`emission_found`].
+///
+/// Inlined for its common answer, black without lights at infinity; a
+/// call that returned it read the value back with other loads than the
+/// callee's stores, which waited for them to retire (`perf annotate`).
+#[inline]
 pub fn environment_found(
+    scene: &Scene,
+    ctx: &LightSampleContext,
+    d: Vec3,
+    p_b: Option<f32>,
+    mis: &MisWeights,
+) -> Rgb {
+    if scene.lights.infinite().is_empty() {
+        return Rgb::BLACK;
+    }
+    environment_lights_found(scene, ctx, d, p_b, mis)
+}
+
+/// [`environment_found`] with some light at infinity.
+#[inline(never)]
+fn environment_lights_found(
     scene: &Scene,
     ctx: &LightSampleContext,
     d: Vec3,

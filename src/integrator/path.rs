@@ -285,6 +285,12 @@ impl PathState {
         }
     }
 
+    /// [`PathState::new`], in place.
+    #[inline]
+    pub(super) fn restart(&mut self, camera_ray: Ray) {
+        *self = PathState::new(camera_ray);
+    }
+
     /// The counter kind of [`PathState::ray`].
     pub(super) fn ray_kind(&self) -> RayKind {
         if self.segments == 0 {
@@ -300,6 +306,13 @@ impl PathState {
             l: self.l,
             aovs: self.aovs,
         }
+    }
+
+    /// Writes [`PathState::result`] into `out`, field by field.
+    #[inline]
+    pub(super) fn write_result(&self, out: &mut LiSample) {
+        out.l = self.l;
+        out.aovs = self.aovs;
     }
 
     /// The first half of a vertex: `hit` is what [`PathState::ray`] found

@@ -47,7 +47,7 @@ use super::TraceContext;
 use super::estimate::MisWeights;
 use super::path::{LightQuery, PathParams, PathState, ScatterQuery, Scattered, VertexDriver};
 use super::vertex_lanes::{self, FlatSurfaces, Route, VertexLanes};
-use super::{BatchContext, CameraBatch, RayKind};
+use super::{BatchContext, CameraBatch, LiSample, RayKind};
 use crate::accel::{Coherence, Hit, SurfaceHit, surface_hits};
 use crate::color::Rgb;
 use crate::geometry::Ray;
@@ -158,8 +158,15 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
     // The first hits' AOVs read their `Interaction`.
     let aovs = cx.settings.aovs.any();
     let lanes = batch.len();
-    paths.clear();
-    paths.extend(batch.rays.iter().map(|&ray| PathState::new(ray)));
+    // Restarted in place: a `PathState` built and then moved went through
+    // the stack, read back with other loads than its stores, which waited
+    // for them to retire (`perf annotate`).
+    if let (true, Some(&first)) = (paths.len() < lanes, batch.rays.first()) {
+        paths.resize(lanes, PathState::new(first));
+    }
+    for (path, &ray) in paths.iter_mut().zip(&batch.rays) {
+        path.restart(ray);
+    }
     // Every per-lane slice has the length `lanes`, so one check of a lane
     // index serves all three.
     let paths = &mut paths[..lanes];
@@ -199,16 +206,7 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
             let mut tcx = cx.sample(&mut samplers[i], pixels[i]);
             let pending = if let Some(vertex) = queued.receiver(k) {
                 paths[i].shade_flat(&vertex, &mut tcx, &params, |light, u| {
-                    let light = match vertex_lanes::route_lambert(scene, light) {
-                        Route::Lanes(pmf, draw) => Some((pmf, draw)),
-                        Route::Nothing => None,
-                        Route::Scalar => {
-                            unreachable!(
-                                "flat vertices are enabled only with lights the lanes sample"
-                            )
-                        }
-                    };
-                    queued.queue(k, lane, u, light);
+                    queued.queue_flat(scene, k, lane, u, light);
                 })
             } else {
                 let (ray, hit) = (&rays[k], &hits[k]);
@@ -245,6 +243,7 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
         // as `vertex_lanes::route` requires, a path's sum has one term),
         // their continuations go to their paths.
         if !queued.is_empty() {
+            queued.draw_triangles(scene);
             queued.resolve(
                 &params.mis,
                 |lane, contribution, ray| {
@@ -269,6 +268,11 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
         live.retain(|&lane| paths[lane as usize].finish_vertex(&params));
         kind = RayKind::Bounce;
     }
-    batch.results.clear();
-    batch.results.extend(paths.iter().map(PathState::result));
+    // Written field by field into place: a `LiSample` built and then
+    // moved went through the stack, read back with wider loads than its
+    // stores (`perf annotate`).
+    batch.results.resize(lanes, LiSample::default());
+    for (result, path) in batch.results.iter_mut().zip(paths.iter()) {
+        path.write_result(result);
+    }
 }

@@ -22,7 +22,6 @@
 
 use super::{Chunk, LaneExtra, LightDone, ScatterDone};
 use crate::integrator::estimate::MisWeights;
-use crate::lanes::{M8, V8};
 
 /// Proof that this CPU has AVX2. Only [`Avx2::detect`] makes one.
 #[derive(Clone, Copy, Debug)]
@@ -68,12 +67,12 @@ impl Avx2 {
 
     /// [`super::prepare_receiver`], built for AVX2.
     #[inline]
-    pub(super) fn prepare_receiver(self, c: &mut Chunk, d: V8, one_sided: M8) {
+    pub(super) fn prepare_receiver(self, c: &mut Chunk) {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as in `finish_light`.
-        return unsafe { prepare_receiver_avx2(c, d, one_sided) };
+        return unsafe { prepare_receiver_avx2(c) };
         #[cfg(not(target_arch = "x86_64"))]
-        super::prepare_receiver(c, d, one_sided)
+        super::prepare_receiver(c)
     }
 }
 
@@ -91,14 +90,14 @@ unsafe fn finish_scatter_avx2(c: &Chunk, extra: &[LaneExtra]) -> ScatterDone {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn prepare_receiver_avx2(c: &mut Chunk, d: V8, one_sided: M8) {
-    super::prepare_receiver(c, d, one_sided);
+unsafe fn prepare_receiver_avx2(c: &mut Chunk) {
+    super::prepare_receiver(c);
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lanes::{F8, LANES, M8};
+    use crate::lanes::{F8, LANES, M8, V8};
     use crate::render::Strategy;
 
     /// A deterministic stream of values: mostly in [−2, 2), some at the
@@ -148,6 +147,8 @@ mod tests {
             flat: v.m8(),
             scatters: v.m8(),
             ctx_n: v.v8(),
+            d: v.v8(),
+            one_sided: v.m8(),
             p: v.v8(),
             p_error: V8::new(v.f8().abs(), v.f8().abs(), v.f8().abs()),
             hit_ng: v.v8(),
@@ -176,23 +177,28 @@ mod tests {
         }
     }
 
-    /// Every output of both kernels as bits: the masks, and the values in
-    /// the lanes the masks keep (the others are never read, and may hold
-    /// NaNs whose sign differs with the instructions chosen).
+    /// A value's bits, every NaN as one: a NaN's sign and payload differ
+    /// with the instructions chosen (and the film rejects any NaN).
+    fn bits(x: f32) -> u32 {
+        if x.is_nan() { u32::MAX } else { x.to_bits() }
+    }
+
+    /// Every output of both kernels as bits ([`bits`]): the masks, and the
+    /// values in the lanes the masks keep (the others are never read).
     fn outputs(light: &LightDone, scatter: &ScatterDone) -> Vec<u32> {
         let mut out = vec![];
         for i in 0..LANES {
             out.extend([light.ok.0[i], scatter.ok.0[i]]);
             if light.ok.get(i) {
                 for v in [light.contribution, light.o, light.d] {
-                    out.extend(v.get(i).to_array().map(f32::to_bits));
+                    out.extend(v.get(i).to_array().map(bits));
                 }
             }
             if scatter.ok.get(i) {
                 for v in [scatter.o, scatter.wi, scatter.weight] {
-                    out.extend(v.get(i).to_array().map(f32::to_bits));
+                    out.extend(v.get(i).to_array().map(bits));
                 }
-                out.push(scatter.pdf.0[i].to_bits());
+                out.push(bits(scatter.pdf.0[i]));
             }
         }
         out
@@ -251,10 +257,9 @@ mod tests {
         );
     }
 
-    /// The receiver pass's outputs as bits: the masks, and the values in
-    /// the lanes that scatter (a path reads nothing else of a flat
-    /// vertex; the others may hold NaNs whose sign differs with the
-    /// instructions chosen).
+    /// The receiver pass's outputs as bits ([`bits`]): the masks, and the
+    /// values in the lanes that scatter (a path reads nothing else of a
+    /// flat vertex).
     fn receiver_outputs(c: &Chunk) -> Vec<u32> {
         let mut out = vec![];
         for i in 0..LANES {
@@ -262,9 +267,9 @@ mod tests {
             if c.scatters.get(i) {
                 out.push(c.origin_below.0[i]);
                 for v in [c.origin, c.ctx_n, c.s, c.t, c.n, c.ng] {
-                    out.extend(v.get(i).to_array().map(f32::to_bits));
+                    out.extend(v.get(i).to_array().map(bits));
                 }
-                out.extend([c.go.0[i].to_bits(), c.wo_z.0[i].to_bits()]);
+                out.extend([bits(c.go.0[i]), bits(c.wo_z.0[i])]);
             }
         }
         out
@@ -279,20 +284,18 @@ mod tests {
         let mut scattering = 0;
         for _ in 0..4000 {
             let c = chunk(&mut v);
-            let (d, one_sided) = (v.v8(), v.m8());
             let (mut base, mut wide) = (c, c);
-            super::super::prepare_receiver_baseline(&mut base, d, one_sided);
-            avx2.prepare_receiver(&mut wide, d, one_sided);
+            super::super::prepare_receiver_baseline(&mut base);
+            avx2.prepare_receiver(&mut wide);
             let expected = receiver_outputs(&base);
-            assert_eq!(expected, receiver_outputs(&wide), "{c:?} {d:?}");
+            assert_eq!(expected, receiver_outputs(&wide), "{c:?}");
             scattering += (0..LANES).filter(|&i| base.scatters.get(i)).count();
             // Negative control: the reversed ray in lane 0 sees the other
             // side (ωo·ng, non-zero there, changes sign).
             if base.scatters.get(0) {
                 let mut moved = c;
-                let mut d2 = d;
-                d2.set(0, -d.get(0));
-                avx2.prepare_receiver(&mut moved, d2, one_sided);
+                moved.d.set(0, -c.d.get(0));
+                avx2.prepare_receiver(&mut moved);
                 assert_ne!(expected, receiver_outputs(&moved), "{c:?}");
             }
         }

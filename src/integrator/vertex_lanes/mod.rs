@@ -110,6 +110,10 @@ struct Chunk {
     flat: M8,
     scatters: M8,
     ctx_n: V8,
+    /// The pass's inputs besides the receiver's: the ray's direction, and
+    /// whether the material is one-sided.
+    d: V8,
+    one_sided: M8,
     /// The receiver: `hit.p`, `hit.p_error`, `hit.ng`.
     p: V8,
     p_error: V8,
@@ -146,6 +150,26 @@ struct Chunk {
     pmf: F8,
 }
 
+impl Chunk {
+    /// Lane `i`'s light sample: the chosen light's probability `pmf` and
+    /// the triangle draw.
+    #[inline]
+    fn set_light(&mut self, i: usize, pmf: f32, draw: &AreaTriangleDraw) {
+        self.lit.set(i, true);
+        self.v0.set(i, draw.v[0]);
+        self.v1.set(i, draw.v[1]);
+        self.v2.set(i, draw.v[2]);
+        self.light_n.set(i, draw.n);
+        self.u0.0[i] = draw.u.x;
+        self.u1.0[i] = draw.u.y;
+        self.inv_area.0[i] = draw.inv_area;
+        self.two_sided.set(i, draw.two_sided);
+        let l = draw.radiance;
+        self.radiance.set(i, Vec3::new(l.r, l.g, l.b));
+        self.pmf.0[i] = pmf;
+    }
+}
+
 /// What a lane needs only in its scalar steps.
 #[derive(Clone, Copy, Debug)]
 struct LaneExtra {
@@ -169,6 +193,20 @@ pub(super) struct VertexLanes {
     slots: usize,
     /// Slots queued.
     queued: usize,
+    /// Light samples of queued flat vertices whose triangle is not drawn
+    /// yet ([`VertexLanes::queue_flat`]).
+    picks: Vec<Pick>,
+}
+
+/// A flat vertex's light sample before its triangle draw: its slot, the
+/// chosen light (an area light sampled by area) and its probability, and
+/// the point's 2D draw.
+#[derive(Clone, Copy, Debug)]
+struct Pick {
+    slot: u32,
+    light: u32,
+    pmf: f32,
+    u: Vec2,
 }
 
 /// A flat Lambert vertex the receiver pass prepared
@@ -222,6 +260,7 @@ impl VertexLanes {
         }
         self.slots = slots;
         self.queued = 0;
+        self.picks.clear();
     }
 
     /// Whether nothing is queued.
@@ -244,10 +283,14 @@ impl VertexLanes {
     ) {
         let avx2 = Avx2::detect();
         let n = self.slots.min(rays.len()).min(hits.len()).min(hit_at.len());
-        for (j, c) in self.chunks[..n.div_ceil(LANES)].iter_mut().enumerate() {
+        let chunks = &mut self.chunks[..n.div_ceil(LANES)];
+        // The gather, for every chunk before the lane work: the kernel
+        // reads each of these lane-by-lane stores as a vector, and a load
+        // that spans stores just made waits for them to retire (measured:
+        // the mask test and the kernel's loads stalled with one chunk
+        // gathered at a time).
+        for (j, c) in chunks.iter_mut().enumerate() {
             let base = j * LANES;
-            let mut d = V8::default();
-            let mut one_sided = M8::default();
             for i in 0..LANES.min(n - base) {
                 let k = base + i;
                 if !hits[k].is_hit() {
@@ -258,17 +301,19 @@ impl VertexLanes {
                     continue;
                 };
                 c.flat.set(i, true);
-                d.set(i, rays[k].d);
+                c.d.set(i, rays[k].d);
                 c.p.set(i, h.p);
                 c.p_error.set(i, h.p_error);
                 c.hit_ng.set(i, h.ng);
                 c.f.set(i, Vec3::new(m.f.r, m.f.g, m.f.b));
-                one_sided.set(i, m.one_sided);
+                c.one_sided.set(i, m.one_sided);
             }
+        }
+        for c in chunks {
             if c.flat.any() {
                 match avx2 {
-                    Some(avx2) => avx2.prepare_receiver(c, d, one_sided),
-                    None => prepare_receiver_baseline(c, d, one_sided),
+                    Some(avx2) => avx2.prepare_receiver(c),
+                    None => prepare_receiver_baseline(c),
                 }
             }
         }
@@ -294,36 +339,71 @@ impl VertexLanes {
     /// sample if `light` holds one (the chosen light's probability and the
     /// triangle draw).
     #[inline]
-    pub(super) fn queue(
-        &mut self,
-        slot: usize,
-        lane: u32,
-        u: Vec2,
-        light: Option<(f32, AreaTriangleDraw)>,
-    ) {
+    fn queue(&mut self, slot: usize, lane: u32, u: Vec2, light: Option<(f32, AreaTriangleDraw)>) {
         let i = slot % LANES;
         let c = &mut self.chunks[slot / LANES];
         c.queued.set(i, true);
         c.su0.0[i] = u.x;
         c.su1.0[i] = u.y;
         let mut area = 0.0;
-        c.lit.set(i, light.is_some());
+        c.lit.set(i, false);
         if let Some((pmf, draw)) = light {
-            c.v0.set(i, draw.v[0]);
-            c.v1.set(i, draw.v[1]);
-            c.v2.set(i, draw.v[2]);
-            c.light_n.set(i, draw.n);
-            c.u0.0[i] = draw.u.x;
-            c.u1.0[i] = draw.u.y;
-            c.inv_area.0[i] = draw.inv_area;
-            c.two_sided.set(i, draw.two_sided);
-            let l = draw.radiance;
-            c.radiance.set(i, Vec3::new(l.r, l.g, l.b));
-            c.pmf.0[i] = pmf;
+            c.set_light(i, pmf, &draw);
             area = draw.area;
         }
         self.extra[slot] = LaneExtra { lane, area };
         self.queued += 1;
+    }
+
+    /// [`VertexLanes::queue`] for a flat vertex, with its light draw
+    /// `light`: the light is picked now (as `route_lambert` picks it), its
+    /// triangle and point later, for every flat vertex in one loop
+    /// ([`VertexLanes::draw_triangles`]).
+    #[inline]
+    pub(super) fn queue_flat(
+        &mut self,
+        scene: &Scene,
+        slot: usize,
+        lane: u32,
+        u: Vec2,
+        light: LightDraw,
+    ) {
+        self.queue(slot, lane, u, None);
+        if let Some((chosen, _)) = scene.lights.sample(light.pick) {
+            self.picks.push(Pick {
+                slot: slot as u32,
+                light: chosen.index as u32,
+                pmf: chosen.pmf,
+                u: light.point,
+            });
+        }
+    }
+
+    /// The triangle draws of the light samples [`VertexLanes::queue_flat`]
+    /// left, as `route_lambert` makes them (`AreaLight::lane_draw`). One
+    /// tight loop over them all rather than one draw inside each vertex's
+    /// scalar work: the alias pick is a chain of dependent f64 operations
+    /// (the bin, its division), and here the chains of successive picks
+    /// overlap (`perf annotate`: the chain's instructions held ~13% of the
+    /// batched loop's samples when it ran inside it).
+    pub(super) fn draw_triangles(&mut self, scene: &Scene) {
+        let lights = scene.lights.lights();
+        for pick in &self.picks {
+            let Some(Light::Area(area)) = lights.get(pick.light as usize) else {
+                unreachable!("flat vertices are enabled only with area lights sampled by area");
+            };
+            match area.lane_draw(pick.u) {
+                AreaLaneDraw::Ready(draw) => {
+                    let slot = pick.slot as usize;
+                    self.chunks[slot / LANES].set_light(slot % LANES, pick.pmf, &draw);
+                    self.extra[slot].area = draw.area;
+                }
+                AreaLaneDraw::Nothing => {}
+                AreaLaneDraw::Scalar => {
+                    unreachable!("flat vertices are enabled only with area lights sampled by area")
+                }
+            }
+        }
     }
 
     /// Queues the vertex `it` in slot `slot` for lane `lane` (one the
@@ -416,8 +496,8 @@ fn finish_light_baseline(c: &Chunk, extra: &[LaneExtra], mis: &MisWeights) -> Li
 
 /// [`prepare_receiver`] for the crate's baseline instruction set.
 #[inline(never)]
-fn prepare_receiver_baseline(c: &mut Chunk, d: V8, one_sided: M8) {
-    prepare_receiver(c, d, one_sided);
+fn prepare_receiver_baseline(c: &mut Chunk) {
+    prepare_receiver(c);
 }
 
 /// [`finish_scatter`] for the crate's baseline instruction set.
@@ -579,12 +659,12 @@ fn finish_light(c: &Chunk, extra: &[LaneExtra], mis: &MisWeights) -> LightDone {
 }
 
 /// The receiver pass's lane work for the flat lanes of `c` (their `p`,
-/// `p_error`, `hit_ng` and `f` gathered, `d` their rays' directions,
-/// `one_sided` their materials'): what `Scene::interaction` and
-/// `Bsdf::at`'s flat branch compute ([`flat`]). Inlined into its two
-/// instantiations.
+/// `p_error`, `hit_ng`, `f`, `d` and `one_sided` gathered): what
+/// `Scene::interaction` and `Bsdf::at`'s flat branch compute ([`flat`]).
+/// Inlined into its two instantiations.
 #[inline(always)]
-fn prepare_receiver(c: &mut Chunk, d: V8, one_sided: M8) {
+fn prepare_receiver(c: &mut Chunk) {
+    let (d, one_sided) = (c.d, c.one_sided);
     let zero = F8::splat(0.0);
     let one = F8::splat(1.0);
     // `Interaction`: ωo = −d·(1/√(d·d)) (glam's `normalize`), cos θo
