@@ -2,9 +2,9 @@
 //! on CPUs without it, only the baseline instantiation runs).
 //!
 //! [`super::finish_light`], [`super::finish_scatter`] and
-//! [`super::prepare_receiver`] are plain safe
-//! Rust over eight-lane arrays ([`crate::lanes`]); built for the crate's
-//! SSE2 baseline each eight-lane operation is two 128-bit instructions,
+//! [`super::prepare_receiver`] are plain safe Rust over eight-lane arrays
+//! ([`crate::lanes`]); built for the crate's SSE2 baseline each
+//! eight-lane operation is two 128-bit instructions,
 //! built inside a `#[target_feature(enable = "avx2")]` function it is one
 //! 256-bit instruction. Both perform the same IEEE operations lane by
 //! lane (no fused multiply-add is enabled), so they give the same bits on
@@ -15,7 +15,9 @@
 //! at run time — the same pattern as `accel/bvh/simd.rs`, and like it
 //! justified by a measurement (`docs/benchmarks.md`, "Lambert vertices
 //! eight lanes at a time": 3.5% fewer instructions a sample than the
-//! four-lane SSE2 kernels before it, and 1.017× their speed).
+//! four-lane SSE2 kernels before it, and 1.017× their speed; the receiver
+//! pass's instance: 7,441 → 7,255 instructions a sample against its
+//! baseline one, 1.01× in 8 pairs).
 
 #![allow(unsafe_code)]
 #![deny(clippy::undocumented_unsafe_blocks)]
