@@ -409,8 +409,9 @@ impl PathState {
     /// [`PathState::shade`] for a hit the batched driver's receiver pass
     /// prepared as a flat Lambert vertex ([`FlatReceiver`]): the same
     /// steps and draws, with what `Scene::interaction` and `Scene::bsdf`
-    /// give there — no emission (no light emits from the shape), the
-    /// default AOVs (the pass runs only without AOVs), one light sample —
+    /// give there — no emission (no light emits from the shape), no AOVs
+    /// (with AOVs on, the pass leaves the first hits to `shade`), one
+    /// light sample —
     /// and `queue(light draw, BSDF sample's 2D draw)` in place of the
     /// driver's queries: it queues the vertex, whose BSDF sample is
     /// computed later ([`Scattered::Later`]).

@@ -27,7 +27,9 @@
 //! hits on flat Lambert surfaces ([`flat`]) itself, eight lanes at a time,
 //! with what `Scene::interaction`, `Scene::bsdf` and [`VertexLanes::push`]
 //! would give them; the loop then only draws and picks for them
-//! (`PathState::shade_flat`, [`VertexLanes::queue`]). Callgrind, Cornell
+//! (`PathState::shade_flat`, [`VertexLanes::queue_flat`]), and their
+//! triangle draws come after it, in one loop
+//! ([`VertexLanes::draw_triangles`]). Callgrind, Cornell
 //! box, independent sampler, `--spp 4` − `--spp 2`: 8,522 → 7,219
 //! instructions a sample (−15.3%), 1.11× faster on one thread
 //! (`docs/benchmarks.md`, "The receiver pass").
@@ -334,10 +336,10 @@ impl VertexLanes {
         })
     }
 
-    /// Queues slot `slot`'s prepared vertex ([`VertexLanes::receiver`])
-    /// for lane `lane`: its BSDF sample's 2D draw `u`, and its light
-    /// sample if `light` holds one (the chosen light's probability and the
-    /// triangle draw).
+    /// Queues slot `slot`'s vertex (prepared by the receiver pass, or
+    /// written by [`VertexLanes::push`]) for lane `lane`: its BSDF
+    /// sample's 2D draw `u`, and its light sample if `light` holds one
+    /// (the chosen light's probability and the triangle draw).
     #[inline]
     fn queue(&mut self, slot: usize, lane: u32, u: Vec2, light: Option<(f32, AreaTriangleDraw)>) {
         let i = slot % LANES;
