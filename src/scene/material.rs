@@ -443,9 +443,9 @@ impl Material {
     /// ~250 bytes; copying it per hit was measurable).
     #[inline]
     pub fn bxdf_ref<'a>(&'a self, uv: Vec2, scratch: &'a mut Option<Bxdf>) -> Option<&'a Bxdf> {
-        match &self.model {
-            Model::Fixed(b) => Some(b),
-            _ => Some(scratch.insert(self.bxdf(uv)?)),
+        match self.fixed_bxdf() {
+            Some(b) => Some(b),
+            None => Some(scratch.insert(self.bxdf(uv)?)),
         }
     }
 

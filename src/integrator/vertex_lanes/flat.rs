@@ -29,20 +29,14 @@ pub(super) struct FlatMaterial {
     pub(super) one_sided: bool,
 }
 
-/// Per shape, whether its hits may be flat Lambert vertices.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Shape {
-    /// Never: spheres, shading normals, or an emitter on it.
-    No,
-    /// Where the face's material is a flat Lambert one.
-    ByMaterial,
-}
-
 /// The scene's flat Lambert surfaces, per shape and material (both empty
 /// where the render allows none); rebuilt per batch into reused vectors.
 #[derive(Debug, Default)]
 pub(crate) struct FlatSurfaces {
-    shapes: Vec<Shape>,
+    /// Per shape, whether its hits may be flat Lambert vertices (not:
+    /// spheres, shading normals, or an emitter on it): where the face's
+    /// material is in `materials`.
+    shapes: Vec<bool>,
     materials: Vec<Option<FlatMaterial>>,
 }
 
@@ -71,10 +65,9 @@ impl FlatSurfaces {
                 .zip(&scene.shapes)
                 .enumerate()
                 .map(|(g, (shape, info))| {
-                    let flat = matches!(shape, PreparedShape::Mesh(_))
+                    matches!(shape, PreparedShape::Mesh(_))
                         && info.normals.is_none()
-                        && !scene.lights.emits_from_shape(g as u32);
-                    if flat { Shape::ByMaterial } else { Shape::No }
+                        && !scene.lights.emits_from_shape(g as u32)
                 }),
         );
         self.materials.extend(scene.materials.iter().map(|m| {
@@ -100,7 +93,7 @@ impl FlatSurfaces {
         geom_id: u32,
         prim_id: u32,
     ) -> Option<FlatMaterial> {
-        if *self.shapes.get(geom_id as usize)? != Shape::ByMaterial {
+        if !*self.shapes.get(geom_id as usize)? {
             return None;
         }
         let m = match &scene.shapes[geom_id as usize].materials {

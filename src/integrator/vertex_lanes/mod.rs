@@ -81,13 +81,7 @@ pub(super) fn route(scene: &Scene, query: &LightQuery<'_, '_>, mis: &MisWeights)
     if !mis.samples_area_lights() || mis.n_light != 1 || !query.bsdf.is_lambert() {
         return Route::Scalar;
     }
-    route_lambert(scene, query.u)
-}
-
-/// [`route`] for a Lambert vertex under such a strategy, with the light
-/// draw `u`.
-#[inline]
-pub(super) fn route_lambert(scene: &Scene, u: LightDraw) -> Route {
+    let u = query.u;
     let Some((chosen, light)) = scene.lights.sample(u.pick) else {
         return Route::Nothing;
     };
@@ -358,7 +352,7 @@ impl VertexLanes {
     }
 
     /// [`VertexLanes::queue`] for a flat vertex, with its light draw
-    /// `light`: the light is picked now (as `route_lambert` picks it), its
+    /// `light`: the light is picked now (as `route` picks it), its
     /// triangle and point later, for every flat vertex in one loop
     /// ([`VertexLanes::draw_triangles`]).
     #[inline]
@@ -382,7 +376,7 @@ impl VertexLanes {
     }
 
     /// The triangle draws of the light samples [`VertexLanes::queue_flat`]
-    /// left, as `route_lambert` makes them (`AreaLight::lane_draw`). One
+    /// left, as `route` makes them (`AreaLight::lane_draw`). One
     /// tight loop over them all rather than one draw inside each vertex's
     /// scalar work: the alias pick is a chain of dependent f64 operations
     /// (the bin, its division), and here the chains of successive picks
