@@ -21,6 +21,7 @@ pub mod schedule;
 mod settings;
 pub mod target;
 
+use std::cell::RefCell;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -113,6 +114,16 @@ fn pixel_id(x: i64, y: i64) -> UVec2 {
     UVec2::new(x.rem_euclid(1 << 32) as u32, y.rem_euclid(1 << 32) as u32)
 }
 
+thread_local! {
+    /// Each thread's camera batch and its samples' film positions, reused
+    /// tile after tile: allocated per tile, they cost a page fault per
+    /// 4 KiB touched once the allocator had returned them to the system
+    /// (measured: 72,600 faults in a 64 spp Cornell render on one thread,
+    /// most of them here, and the kernel's TLB shootdowns with two).
+    static BATCH_BUFFERS: RefCell<(CameraBatch, Vec<Vec2>)> =
+        RefCell::new((CameraBatch::with_capacity(0), Vec::new()));
+}
+
 /// The most camera samples the render loop hands
 /// [`Integrator::li_batch`] at once: a tile's pass up to this many, in
 /// sample order (measured: docs/benchmarks.md, "Batched path tracing").
@@ -190,11 +201,27 @@ impl TileSamples<'_> {
     /// that `one_by_one`'s loop is compiled as if it were alone.
     #[inline(never)]
     fn batched(&self, cx: &mut BatchContext<'_>, max_lanes: usize) {
+        BATCH_BUFFERS.with(|b| {
+            let (batch, rasters) = &mut *b.borrow_mut();
+            self.batched_into(cx, max_lanes, batch, rasters);
+        });
+    }
+
+    /// [`TileSamples::batched`] with the thread's buffers.
+    #[inline(always)]
+    fn batched_into(
+        &self,
+        cx: &mut BatchContext<'_>,
+        max_lanes: usize,
+        batch: &mut CameraBatch,
+        rasters: &mut Vec<Vec2>,
+    ) {
         let mut sampler = self.plan.sampler.clone();
         let tile = self.tile;
         let lanes = (tile.area() * self.plan.spp as usize).clamp(1, max_lanes);
-        let mut batch = CameraBatch::with_capacity(lanes);
-        let mut rasters = Vec::with_capacity(lanes);
+        // Empty unless a panic cut the last tile short.
+        batch.clear();
+        rasters.clear();
         for y in tile.y0..tile.y1 {
             for x in tile.x0..tile.x1 {
                 let pixel = pixel_id(x, y);
@@ -203,12 +230,12 @@ impl TileSamples<'_> {
                     batch.push(ray, pixel, &sampler);
                     rasters.push(raster);
                     if batch.len() == lanes {
-                        self.flush(&mut batch, &mut rasters, cx);
+                        self.flush(batch, rasters, cx);
                     }
                 }
             }
         }
-        self.flush(&mut batch, &mut rasters, cx);
+        self.flush(batch, rasters, cx);
     }
 
     /// Evaluates `batch` and records its values at `rasters`, then empties
