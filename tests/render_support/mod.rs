@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use ember::film::Film;
 use ember::integrator::Integrator;
@@ -52,9 +53,17 @@ pub fn write_atomic(
     std::fs::rename(&tmp, path)
 }
 
-/// A scratch file for a generated scene (mesh paths in it are absolute).
+/// A scratch file for a generated scene (mesh paths in it are absolute),
+/// named apart from every other call's: the tests of one binary run in
+/// parallel threads, and two of them writing, changing and removing one
+/// file (as two `scaled_cornell(1.0)` callers once did) race.
 pub fn scratch(name: &str) -> PathBuf {
-    std::env::temp_dir().join(format!("ember-test-scene-{}-{name}", std::process::id()))
+    static CALLS: AtomicUsize = AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, Ordering::Relaxed);
+    std::env::temp_dir().join(format!(
+        "ember-test-scene-{}-{call}-{name}",
+        std::process::id()
+    ))
 }
 
 fn scaled_point(v: &toml::Value, s: f64) -> toml::Value {
