@@ -5,17 +5,19 @@
 //!
 //! Per chunk of [`WIDTH`] hits:
 //!
-//! 1. *gather* (scalar): each triangle hit's ray and vertices, their axes
-//!    permuted so that the ray's dominant axis is the third, as
-//!    [`TriangleRay`] permutes them, one row of lanes per coordinate;
-//! 2. *kernel* (vectorised): the watertight test of [`TriangleRay`] — the
+//! 1. *gather* (scalar): each triangle hit's ray and vertices, one row of
+//!    lanes per world axis (every lane's stores at fixed offsets);
+//! 2. *kernel* (vectorised): each ray's dominant axis, and the axes of the
+//!    ray and of the vertices relative to its origin permuted by selects so
+//!    that it is the third, as [`TriangleRay`] permutes them; the
+//!    watertight test of [`TriangleRay`] — the
 //!    shear constants, the shear, edge functions, determinant, `t` and
 //!    barycentrics — then `p = Σ bᵢ·vᵢ` and its error bound (Woop, Benthin
 //!    & Wald, JCGT 2013; pbrt-v4 §6.8.5), with the same IEEE operations in
 //!    the same order as [`TriangleRay`] and [`surface_hit`] (no fused
 //!    multiply-add); `p` and its bound are per-axis sums of the vertices,
 //!    the same bits in any axis order;
-//! 3. *scatter* (scalar): the [`SurfaceHit`]s, axes put back.
+//! 3. *scatter* (scalar): the [`SurfaceHit`]s.
 //!
 //! A lane is *exact* when the scalar routine would take the plain path for
 //! it: all three edge functions of one strict sign (no `f64` fallback for
@@ -67,21 +69,20 @@ pub const WIDTH: usize = 8;
 /// One value per lane.
 type Lanes = [f32; WIDTH];
 
-/// Three coordinates per lane, permuted: row `j` (lanes `j·WIDTH..`) is
-/// axis `kz + 1 + j` (mod 3) of the lane's ray. A fourth row pads the
-/// array to a power of two, so that a lane's offset into it, masked, needs
-/// no bounds check ([`Rows`]).
-type Permuted = [f32; 4 * WIDTH];
+/// Three coordinates per lane in world axes: row `a` (lanes `a·WIDTH..`)
+/// is axis `a`. Every lane's coordinates go to fixed offsets, whatever its
+/// ray's dominant axis: the kernel permutes them with selects.
+type Rows = [f32; 3 * WIDTH];
 
 /// The kernel's input for one chunk.
 #[derive(Clone, Copy)]
 #[repr(align(32))]
 struct Input {
     /// Ray origin and direction.
-    o: Permuted,
-    d: Permuted,
+    o: Rows,
+    d: Rows,
     /// The triangle's vertices `v0, v1, v2`, as stored.
-    v: [Permuted; 3],
+    v: [Rows; 3],
     /// The face's error term γ(7)·max‖vᵢ‖∞ (`face_constants`).
     face_error: Lanes,
 }
@@ -93,70 +94,29 @@ struct Output {
     t: Lanes,
     /// The barycentric weights of `v1`, `v2`.
     uv: [Lanes; 2],
-    p: Permuted,
-    p_error: Permuted,
+    p: Rows,
+    p_error: Rows,
     /// Whether the lane's values are `surface_hit`'s (module doc).
     exact: [bool; WIDTH],
 }
 
-/// Where a lane's world axes x, y, z are in a [`Permuted`] array.
-#[derive(Clone, Copy)]
-struct Rows([usize; 3]);
-
-impl Rows {
-    /// Masks an offset into a [`Permuted`] array.
-    const MASK: usize = 4 * WIDTH - 1;
-
-    /// For lane `l` of a ray with dominant axis `kz`: world axis `a` is
-    /// row `(a + 2 − kz) mod 3`.
-    #[inline(always)]
-    fn new(kz: usize, l: usize) -> Rows {
-        const ROW: [[usize; 3]; 3] = [[2, 0, 1], [1, 2, 0], [0, 1, 2]];
-        Rows(ROW[kz].map(|row| (row * WIDTH + l) & Rows::MASK))
-    }
-
-    #[inline(always)]
-    fn put(self, a: &mut Permuted, v: Vec3) {
-        a[self.0[0]] = v.x;
-        a[self.0[1]] = v.y;
-        a[self.0[2]] = v.z;
-    }
-
-    #[inline(always)]
-    fn get(self, a: &Permuted) -> Vec3 {
-        // Masked again (a no-op), so that the loads need no bounds check.
-        let [x, y, z] = self.0.map(|i| a[i & Rows::MASK]);
-        Vec3::new(x, y, z)
-    }
-}
-
-/// The dominant axis of `d`, ties to the lowest index:
-/// [`TriangleRay::new`]'s choice (a debug assertion checks it).
-///
-/// [`TriangleRay::new`]: crate::geometry::TriangleRay::new
-#[inline(always)]
-fn dominant_axis(d: Vec3) -> usize {
-    let a = d.abs();
-    if a.x >= a.y && a.x >= a.z {
-        0
-    } else if a.y >= a.z {
-        1
-    } else {
-        2
-    }
-}
-
 /// How the scatter pass treats a lane.
-#[derive(Clone, Copy, Default)]
+#[derive(Clone, Copy, Default, PartialEq, Eq)]
 enum Lane {
     /// A miss (or past the end): nothing to write.
     #[default]
     Skip,
-    /// A triangle hit through the kernel: its rows and face constants
-    /// (unit normal, error term).
-    Triangle(Rows, Vec4),
+    /// A triangle hit through the kernel.
+    Triangle,
     /// Any other hit: [`surface_hit`].
     Scalar,
+}
+
+/// What the gather pass hands to the scatter pass besides the kernel's
+/// input: each lane's treatment and, for triangles, the face's unit normal.
+struct Lanes8 {
+    lane: [Lane; WIDTH],
+    ng: [Vec4; WIDTH],
 }
 
 /// Sets `out[k]` to `surface_hit(geometry, &rays[k], &hits[k])` for every
@@ -212,16 +172,16 @@ fn surface_hits_with(
 ) {
     out.resize(hits.len(), MISS_PLACEHOLDER);
     let mut input = Input {
-        o: [0.0; 4 * WIDTH],
-        d: [1.0; 4 * WIDTH],
-        v: [[0.0; 4 * WIDTH]; 3],
+        o: [0.0; 3 * WIDTH],
+        d: [1.0; 3 * WIDTH],
+        v: [[0.0; 3 * WIDTH]; 3],
         face_error: [0.0; WIDTH],
     };
     let mut output = Output {
         t: [0.0; WIDTH],
         uv: [[0.0; WIDTH]; 2],
-        p: [0.0; 4 * WIDTH],
-        p_error: [0.0; 4 * WIDTH],
+        p: [0.0; 3 * WIDTH],
+        p_error: [0.0; 3 * WIDTH],
         exact: [false; WIDTH],
     };
     for ((rays, hits), out) in rays
@@ -246,18 +206,32 @@ const MISS_PLACEHOLDER: SurfaceHit = SurfaceHit {
     prim_id: Hit::INVALID_ID,
 };
 
+/// Stores `v` as lane `l` of `rows`.
+#[inline(always)]
+fn put(rows: &mut Rows, l: usize, v: Vec3) {
+    let l = l % WIDTH;
+    rows[l] = v.x;
+    rows[WIDTH + l] = v.y;
+    rows[2 * WIDTH + l] = v.z;
+}
+
+/// Lane `l` of `rows`.
+#[inline(always)]
+fn get(rows: &Rows, l: usize) -> Vec3 {
+    let l = l % WIDTH;
+    Vec3::new(rows[l], rows[WIDTH + l], rows[2 * WIDTH + l])
+}
+
 /// Pass 1: the kernel's input for the triangle hits of one chunk (at most
 /// [`WIDTH`] lanes), and what the scatter pass does with each lane. Lanes
 /// that do not go through the kernel keep stale inputs, whose results are
 /// ignored.
 #[inline(always)]
-fn gather(
-    geometry: &PreparedGeometry,
-    rays: &[Ray],
-    hits: &[Hit],
-    input: &mut Input,
-) -> [Lane; WIDTH] {
-    let mut lanes = [Lane::Skip; WIDTH];
+fn gather(geometry: &PreparedGeometry, rays: &[Ray], hits: &[Hit], input: &mut Input) -> Lanes8 {
+    let mut lanes = Lanes8 {
+        lane: [Lane::Skip; WIDTH],
+        ng: [Vec4::ZERO; WIDTH],
+    };
     for (l, (ray, hit)) in rays.iter().zip(hits).enumerate().take(WIDTH) {
         if !hit.is_hit() {
             continue;
@@ -269,27 +243,26 @@ fn gather(
             _ => None,
         };
         let Some((mesh, i, tri)) = mesh_face else {
-            lanes[l] = Lane::Scalar;
+            lanes.lane[l] = Lane::Scalar;
             continue;
         };
-        let kz = dominant_axis(ray.d);
-        debug_assert_eq!(kz, crate::geometry::TriangleRay::new(ray).dominant_axis());
-        let rows = Rows::new(kz, l);
-        rows.put(&mut input.o, ray.o);
-        rows.put(&mut input.d, ray.d);
+        put(&mut input.o, l, ray.o);
+        put(&mut input.d, l, ray.d);
         for (v, &k) in input.v.iter_mut().zip(&tri) {
-            rows.put(v, mesh.positions[k as usize].into());
+            put(v, l, mesh.positions[k as usize].into());
         }
         let face = mesh.face_constants(i);
         input.face_error[l] = face.w;
-        lanes[l] = Lane::Triangle(rows, face);
+        lanes.lane[l] = Lane::Triangle;
+        lanes.ng[l] = face;
     }
     lanes
 }
 
 /// Pass 2: the triangle arithmetic on every lane (module doc), in the
 /// order of [`TriangleRay`] and [`surface_hit`]. Straight-line per lane,
-/// so that the loop vectorises.
+/// so that the loop vectorises: the dominant axis and the permutation of
+/// the axes are selects.
 ///
 /// [`TriangleRay`]: crate::geometry::TriangleRay
 #[inline(always)]
@@ -300,11 +273,44 @@ fn kernel(input: &Input, out: &mut Output) {
     let g7 = gamma(7);
     let (o, d, [v0, v1, v2]) = (&input.o, &input.d, &input.v);
     for l in 0..WIDTH {
+        // The dominant axis kz, ties to the lowest index, as
+        // `TriangleRay::new` chooses it.
+        let (ax, ay, az) = (d[X + l].abs(), d[Y + l].abs(), d[Z + l].abs());
+        let k0 = (ax >= ay) & (ax >= az);
+        let k1 = !k0 & (ay >= az);
+        // `(x, y, z)` permuted so that the third is axis kz: the first is
+        // axis kz + 1, the second kz + 2 (mod 3).
+        let permute = |x: f32, y: f32, z: f32| {
+            let first = if k0 {
+                y
+            } else if k1 {
+                z
+            } else {
+                x
+            };
+            let second = if k0 {
+                z
+            } else if k1 {
+                x
+            } else {
+                y
+            };
+            let third = if k0 {
+                x
+            } else if k1 {
+                y
+            } else {
+                z
+            };
+            (first, second, third)
+        };
+        let (dx, dy, dz) = permute(d[X + l], d[Y + l], d[Z + l]);
         // Shear constants (`TriangleRay::new`).
-        let (sx, sy, sz) = (d[X + l] / d[Z + l], d[Y + l] / d[Z + l], 1.0 / d[Z + l]);
-        // Vertices relative to the origin, sheared.
-        let rel = |v: &Permuted| {
-            (
+        let (sx, sy, sz) = (dx / dz, dy / dz, 1.0 / dz);
+        // Vertices relative to the origin (per axis, so in any order),
+        // permuted, sheared.
+        let rel = |v: &Rows| {
+            permute(
                 v[X + l] - o[X + l],
                 v[Y + l] - o[Y + l],
                 v[Z + l] - o[Z + l],
@@ -335,7 +341,7 @@ fn kernel(input: &Input, out: &mut Output) {
         let (b0, b1, b2) = (u * rcp_det, v * rcp_det, w * rcp_det);
         out.uv[0][l] = b1;
         out.uv[1][l] = b2;
-        // The point and its bound, axis by axis.
+        // The point and its bound, axis by axis, in world axes.
         for j in [X, Y, Z] {
             let (w0, w1, w2) = (b0 * v0[j + l], b1 * v1[j + l], b2 * v2[j + l]);
             out.p[j + l] = w0 + w1 + w2;
@@ -352,25 +358,25 @@ fn scatter(
     geometry: &PreparedGeometry,
     rays: &[Ray],
     hits: &[Hit],
-    lanes: &[Lane; WIDTH],
+    lanes: &Lanes8,
     r: &Output,
     out: &mut [SurfaceHit],
 ) {
-    for (l, (((ray, hit), out), lane)) in rays.iter().zip(hits).zip(out).zip(lanes).enumerate() {
-        match *lane {
+    for (l, ((ray, hit), out)) in rays.iter().zip(hits).zip(out).enumerate().take(WIDTH) {
+        match lanes.lane[l] {
             Lane::Skip => {}
-            Lane::Triangle(rows, face) if r.exact[l] => {
+            Lane::Triangle if r.exact[l] => {
                 *out = SurfaceHit {
                     t: r.t[l],
-                    p: rows.get(&r.p),
-                    p_error: rows.get(&r.p_error),
-                    ng: face.truncate(),
+                    p: get(&r.p, l),
+                    p_error: get(&r.p_error, l),
+                    ng: lanes.ng[l].truncate(),
                     uv: (r.uv[0][l], r.uv[1][l]),
                     geom_id: hit.geom_id,
                     prim_id: hit.prim_id,
                 };
             }
-            Lane::Triangle(..) | Lane::Scalar => *out = surface_hit(geometry, ray, hit),
+            Lane::Triangle | Lane::Scalar => *out = surface_hit(geometry, ray, hit),
         }
     }
 }
