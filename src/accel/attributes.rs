@@ -97,7 +97,8 @@ pub fn surface_hit(geometry: &PreparedGeometry, ray: &Ray, hit: &Hit) -> Surface
             // arithmetic below runs on all three axes at once, with the
             // same IEEE operations in the same order as the scalar form
             // (so the same bits), about a third of the instructions.
-            let [a0, a1, a2] = mesh.triangles()[i].map(|k| mesh.positions[k as usize]);
+            let face = mesh.face(i);
+            let [a0, a1, a2] = face.v;
             let (v0, v1, v2) = (Vec3::from(a0), Vec3::from(a1), Vec3::from(a2));
             let (t, b0, b1, b2) =
                 match TriangleRay::new(ray).intersect(v0, v1, v2, f32::NEG_INFINITY, f32::INFINITY)
@@ -112,9 +113,8 @@ pub fn surface_hit(geometry: &PreparedGeometry, ray: &Ray, hit: &Hit) -> Surface
             let (w0, w1, w2) = (b0 * a0, b1 * a1, b2 * a2);
             let p = Vec3::from(w0 + w1 + w2);
             let p_abs_sum = Vec3::from(w0.abs() + w1.abs() + w2.abs());
-            let face = mesh.face_constants(i);
-            let p_error = gamma(7) * p_abs_sum + Vec3::splat(face.w);
-            (t, p, p_error, face.truncate(), (b1, b2))
+            let p_error = gamma(7) * p_abs_sum + Vec3::splat(face.constants.w);
+            (t, p, p_error, face.constants.truncate(), (b1, b2))
         }
         PreparedShape::Spheres(spheres) => {
             let i = spheres.kept_index(hit.prim_id).unwrap_or_else(|| {

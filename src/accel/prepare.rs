@@ -80,11 +80,28 @@ pub struct PreparedMesh {
     triangle_storage: Vec<[u32; 3]>,
     /// Input face index of each kept face; `None` when none was removed.
     face_ids: Option<Vec<u32>>,
-    /// Per kept face, what `surface_hit` derives from the vertices alone
-    /// ([`super::attributes::face_constants`]: the unit normal and an error
-    /// term), computed once here instead of at every hit: 16 bytes a face.
-    face_constants: Vec<Vec4>,
+    /// Per kept face, its vertices and what `surface_hit` derives from them
+    /// alone, in one cache line ([`Face`]).
+    faces: Vec<Face>,
 }
+
+/// One kept face as the hit attributes read it: its three vertices and
+/// [`super::attributes::face_constants`] (the unit normal and an error
+/// term, computed once here instead of at every hit), together in one
+/// 64-byte cache line. A hit's face is then one index and one line, not a
+/// vertex-index load followed by three position loads and a fourth for
+/// the constants. 48 bytes a face more than the constants alone: 3.2 MB
+/// for the 66,444 faces of Dabrovic's Sponza.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub(crate) struct Face {
+    /// The vertices `v0, v1, v2`, as in `positions`.
+    pub(crate) v: [Vec3A; 3],
+    /// [`super::attributes::face_constants`] of the vertices.
+    pub(crate) constants: Vec4,
+}
+
+const _: () = assert!(std::mem::size_of::<Face>() == 64);
 
 impl PreparedMesh {
     /// The kept faces (indices into `positions`).
@@ -124,10 +141,10 @@ impl PreparedMesh {
         }
     }
 
-    /// [`super::attributes::face_constants`] of kept face `i`.
+    /// Kept face `i`: its vertices and face constants.
     #[inline]
-    pub(crate) fn face_constants(&self, i: usize) -> Vec4 {
-        self.face_constants[i]
+    pub(crate) fn face(&self, i: usize) -> &Face {
+        &self.faces[i]
     }
 
     /// The three vertices of kept face `i`.
@@ -299,11 +316,12 @@ fn prepare_mesh(
     }
     let filtered = kept.len() != mesh.triangles.len();
     let positions: Vec<Vec3A> = mesh.positions.iter().map(|&p| Vec3A::from(p)).collect();
-    let face_constants = kept
+    let faces = kept
         .iter()
         .map(|t| {
-            let [a, b, c] = t.map(|k| positions[k as usize]);
-            super::attributes::face_constants(a, b, c)
+            let v = t.map(|k| positions[k as usize]);
+            let constants = super::attributes::face_constants(v[0], v[1], v[2]);
+            Face { v, constants }
         })
         .collect();
     kept.push([0, 0, 0]);
@@ -311,7 +329,7 @@ fn prepare_mesh(
         positions,
         triangle_storage: kept,
         face_ids: filtered.then_some(face_ids),
-        face_constants,
+        faces,
     })
 }
 

@@ -236,25 +236,22 @@ fn gather(geometry: &PreparedGeometry, rays: &[Ray], hits: &[Hit], input: &mut I
         if !hit.is_hit() {
             continue;
         }
-        let mesh_face = match geometry.shapes.get(hit.geom_id as usize) {
-            Some(PreparedShape::Mesh(mesh)) => mesh
-                .kept_index(hit.prim_id)
-                .map(|i| (mesh, i, mesh.triangles()[i])),
+        let face = match geometry.shapes.get(hit.geom_id as usize) {
+            Some(PreparedShape::Mesh(mesh)) => mesh.kept_index(hit.prim_id).map(|i| mesh.face(i)),
             _ => None,
         };
-        let Some((mesh, i, tri)) = mesh_face else {
+        let Some(face) = face else {
             lanes.lane[l] = Lane::Scalar;
             continue;
         };
         put(&mut input.o, l, ray.o);
         put(&mut input.d, l, ray.d);
-        for (v, &k) in input.v.iter_mut().zip(&tri) {
-            put(v, l, mesh.positions[k as usize].into());
+        for (rows, &v) in input.v.iter_mut().zip(&face.v) {
+            put(rows, l, v.into());
         }
-        let face = mesh.face_constants(i);
-        input.face_error[l] = face.w;
+        input.face_error[l] = face.constants.w;
         lanes.lane[l] = Lane::Triangle;
-        lanes.ng[l] = face;
+        lanes.ng[l] = face.constants;
     }
     lanes
 }
