@@ -56,9 +56,10 @@
 #![allow(unsafe_code)]
 #![deny(clippy::undocumented_unsafe_blocks)]
 
-use glam::{Vec3, Vec4};
+use glam::Vec3;
 
 use super::{SurfaceHit, surface_hit};
+use crate::accel::prepare::Face;
 use crate::accel::{Hit, PreparedGeometry, PreparedShape};
 use crate::geometry::Ray;
 use crate::geometry::float::gamma;
@@ -100,24 +101,9 @@ struct Output {
     exact: [bool; WIDTH],
 }
 
-/// How the scatter pass treats a lane.
-#[derive(Clone, Copy, Default, PartialEq, Eq)]
-enum Lane {
-    /// A miss (or past the end): nothing to write.
-    #[default]
-    Skip,
-    /// A triangle hit through the kernel.
-    Triangle,
-    /// Any other hit: [`surface_hit`].
-    Scalar,
-}
-
-/// What the gather pass hands to the scatter pass besides the kernel's
-/// input: each lane's treatment and, for triangles, the face's unit normal.
-struct Lanes8 {
-    lane: [Lane; WIDTH],
-    ng: [Vec4; WIDTH],
-}
+/// Per lane, the face whose hit goes through the kernel (`None`: a miss,
+/// past the end, or a hit that [`surface_hit`] computes).
+type Faces<'g> = [Option<&'g Face>; WIDTH];
 
 /// Sets `out[k]` to `surface_hit(geometry, &rays[k], &hits[k])` for every
 /// hit `hits[k]` (`out` is resized to `hits.len()`; its values at misses
@@ -184,14 +170,13 @@ fn surface_hits_with(
         p_error: [0.0; 3 * WIDTH],
         exact: [false; WIDTH],
     };
-    for ((rays, hits), out) in rays
-        .chunks(WIDTH)
-        .zip(hits.chunks(WIDTH))
-        .zip(out.chunks_mut(WIDTH))
-    {
-        let lanes = gather(geometry, rays, hits, &mut input);
+    let n = hits.len().min(rays.len()).min(out.len());
+    for start in (0..n).step_by(WIDTH) {
+        let end = n.min(start + WIDTH);
+        let (rays, hits) = (&rays[start..end], &hits[start..end]);
+        let faces = gather(geometry, rays, hits, &mut input);
         kernel(&input, &mut output);
-        scatter(geometry, rays, hits, &lanes, &output, out);
+        scatter(geometry, rays, hits, &faces, &output, &mut out[start..end]);
     }
 }
 
@@ -223,25 +208,26 @@ fn get(rows: &Rows, l: usize) -> Vec3 {
 }
 
 /// Pass 1: the kernel's input for the triangle hits of one chunk (at most
-/// [`WIDTH`] lanes), and what the scatter pass does with each lane. Lanes
-/// that do not go through the kernel keep stale inputs, whose results are
-/// ignored.
+/// [`WIDTH`] lanes), and each lane's face if it goes through the kernel.
+/// Other lanes keep stale inputs, whose results are ignored.
 #[inline(always)]
-fn gather(geometry: &PreparedGeometry, rays: &[Ray], hits: &[Hit], input: &mut Input) -> Lanes8 {
-    let mut lanes = Lanes8 {
-        lane: [Lane::Skip; WIDTH],
-        ng: [Vec4::ZERO; WIDTH],
-    };
-    for (l, (ray, hit)) in rays.iter().zip(hits).enumerate().take(WIDTH) {
-        if !hit.is_hit() {
+fn gather<'g>(
+    geometry: &'g PreparedGeometry,
+    rays: &[Ray],
+    hits: &[Hit],
+    input: &mut Input,
+) -> Faces<'g> {
+    let mut faces = [None; WIDTH];
+    // Indexed below the shortest length: no bounds checks, no iterator
+    // state (callgrind: ~25 instructions a lane for `zip`/`take`/indexing).
+    let n = rays.len().min(hits.len()).min(WIDTH);
+    for l in 0..n {
+        let (ray, hit) = (&rays[l], &hits[l]);
+        let Some(PreparedShape::Mesh(mesh)) = geometry.shapes.get(hit.geom_id as usize) else {
+            // A miss (its id is out of range) or a sphere.
             continue;
-        }
-        let face = match geometry.shapes.get(hit.geom_id as usize) {
-            Some(PreparedShape::Mesh(mesh)) => mesh.kept_index(hit.prim_id).map(|i| mesh.face(i)),
-            _ => None,
         };
-        let Some(face) = face else {
-            lanes.lane[l] = Lane::Scalar;
+        let Some(face) = mesh.kept_index(hit.prim_id).map(|i| mesh.face(i)) else {
             continue;
         };
         put(&mut input.o, l, ray.o);
@@ -250,10 +236,9 @@ fn gather(geometry: &PreparedGeometry, rays: &[Ray], hits: &[Hit], input: &mut I
             put(rows, l, v.into());
         }
         input.face_error[l] = face.constants.w;
-        lanes.lane[l] = Lane::Triangle;
-        lanes.ng[l] = face.constants;
+        faces[l] = Some(face);
     }
-    lanes
+    faces
 }
 
 /// Pass 2: the triangle arithmetic on every lane (module doc), in the
@@ -349,31 +334,33 @@ fn kernel(input: &Input, out: &mut Output) {
 }
 
 /// Pass 3: the chunk's results: the kernel's where exact, [`surface_hit`]'s
-/// elsewhere.
+/// at other hits.
 #[inline(always)]
 fn scatter(
     geometry: &PreparedGeometry,
     rays: &[Ray],
     hits: &[Hit],
-    lanes: &Lanes8,
+    faces: &Faces<'_>,
     r: &Output,
     out: &mut [SurfaceHit],
 ) {
-    for (l, ((ray, hit), out)) in rays.iter().zip(hits).zip(out).enumerate().take(WIDTH) {
-        match lanes.lane[l] {
-            Lane::Skip => {}
-            Lane::Triangle if r.exact[l] => {
-                *out = SurfaceHit {
+    let n = rays.len().min(hits.len()).min(out.len()).min(WIDTH);
+    for l in 0..n {
+        let (ray, hit) = (&rays[l], &hits[l]);
+        match faces[l] {
+            Some(face) if r.exact[l] => {
+                out[l] = SurfaceHit {
                     t: r.t[l],
                     p: get(&r.p, l),
                     p_error: get(&r.p_error, l),
-                    ng: lanes.ng[l].truncate(),
+                    ng: face.constants.truncate(),
                     uv: (r.uv[0][l], r.uv[1][l]),
                     geom_id: hit.geom_id,
                     prim_id: hit.prim_id,
                 };
             }
-            Lane::Triangle | Lane::Scalar => *out = surface_hit(geometry, ray, hit),
+            None if !hit.is_hit() => {}
+            _ => out[l] = surface_hit(geometry, ray, hit),
         }
     }
 }
