@@ -5,7 +5,8 @@
 //!
 //! Per chunk of [`WIDTH`] hits:
 //!
-//! 1. *gather* (scalar): each triangle hit's ray and vertices, one row of
+//! 1. *gather* (scalar): each triangle hit's ray and vertices (the mesh's
+//!    per-face record, [`Face`]: one index, one cache line), one row of
 //!    lanes per world axis (every lane's stores at fixed offsets);
 //! 2. *kernel* (vectorised): each ray's dominant axis, and the axes of the
 //!    ray and of the vertices relative to its origin permuted by selects so
@@ -50,6 +51,30 @@
 //! freshly stored result), 8,597 → 8,521 instructions a sample, and the
 //! AVX instance 1.015× faster than the SSE one (`docs/benchmarks.md`,
 //! "Lambert vertices eight lanes at a time").
+//!
+//! # Where the gather waited (feat/hitgather)
+//!
+//! `perf annotate -l` (Cornell box, 32 spp, one thread) of the earlier
+//! form, which permuted each lane's axes as it gathered them: the samples
+//! sat on the per-lane permutation — the dominant axis (branch-free
+//! already, `cmov`), then a table load of the lane's three row offsets,
+//! their shifts and extracts, on which the addresses of all fifteen
+//! coordinate stores of the lane depended (~25% of the function's
+//! samples) — then on the dependent loads of the face (vertex indices,
+//! then positions and constants through the mesh) and on the 48-byte
+//! per-lane records (row offsets, constants) stored for the scatter pass.
+//! Now the lanes go to fixed offsets and the kernel permutes whole rows
+//! with selects (`p` and its bound need no permutation), the face is one
+//! 64-byte record, the lanes are indexed (no iterator state, no bounds
+//! checks) and the scatter pass gets a reference to each face. Callgrind,
+//! instructions per sample as above: 7,255 → 7,142 (fixed offsets) →
+//! 7,090 (face records) → 7,026 (indexing), this function 632 → 422.
+//!
+//! Measured and not kept: appending the results instead of `resize`
+//! then overwrite (`extend`: 466 → 549 instructions; `push`: 508); a
+//! kernel that reads the rays from the batch and the vertices through the
+//! face references, with no gather stores at all (LLVM left that loop
+//! scalar: 991).
 //!
 //! [`TriangleRay`]: crate::geometry::TriangleRay
 
