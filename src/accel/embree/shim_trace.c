@@ -250,31 +250,112 @@ static void occluded_stream(RTCScene scene, query_args *q,
  * Packets of W rays in Embree's SoA layout. Lanes past the end of the input
  * are masked off in `valid` and hold a copy of lane 0, so even masked
  * arithmetic only ever sees a valid ray.
+ *
+ * The conversion is most of the shim's cost per ray, so it does only what
+ * changes from packet to packet:
+ *  - fields ember never varies (time, mask, id, flags) and the valid mask
+ *    of full packets are written once per call: Embree only reads them (a
+ *    closest-hit query writes `tfar` and the hit, an occlusion query sets
+ *    `tfar` to -inf; Embree API, rtcIntersect1/rtcOccluded1);
+ *  - with SSE2 (every x86-64 CPU), four rays at a time become four lanes
+ *    with two 4x4 transposes (16-byte loads of `org|tnear` and `dir|tfar`,
+ *    16-byte stores of the lanes), and four hits go back the same way, the
+ *    misses selected by a mask; occlusion flags are four compares packed
+ *    into four bytes. Scalar code handles the tail of a partial packet and
+ *    targets without SSE2, with the same results bit for bit.
  */
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#define EMBER_HAVE_SSE2 1
+#else
+#define EMBER_HAVE_SSE2 0
+#endif
+
+/* Lanes per transpose step. */
+#define EMBER_LANES4 4
+
+#if EMBER_HAVE_SSE2
+/* The flags of four occlusion queries (tfar = -inf: something was hit) as
+ * four C bools. Bit k of the compare mask moves to bit 0 of byte k: the
+ * product by 1 + 2^7 + 2^14 + 2^21 puts copies of bits 0..3 at 0..3,
+ * 7..10, 14..17 and 21..24, which never overlap, so no carry disturbs
+ * bits 0, 8, 16 and 24. */
+static inline void store_occluded4(bool *out, const float *tfar) {
+    __m128 hit = _mm_cmpeq_ps(_mm_load_ps(tfar), _mm_set1_ps(-INFINITY));
+    uint32_t bits = (uint32_t)_mm_movemask_ps(hit);
+    uint32_t bytes = (bits * 0x204081u) & 0x01010101u;
+    memcpy(out, &bytes, sizeof bytes);
+}
+#else
+static inline void store_occluded4(bool *out, const float *tfar) {
+    (void)out, (void)tfar;
+}
+#endif
+
 #define EMBER_DEFINE_PACKETS(W)                                                \
     typedef struct {                                                           \
         struct RTCRayHit##W rh;                                                \
         unsigned char slack[EMBER_SLACK_BYTES];                                \
     } padded_rayhit##W;                                                        \
                                                                                \
-    static inline void load_ray##W(struct RTCRay##W *r, int *valid,            \
-                                   const ember_rtc_ray *rays, size_t m) {      \
+    /* Once per call: the fields Embree only reads and ember never varies,  \
+     * and every lane valid. */                                                \
+    static inline void init_packet##W(struct RTCRay##W *r, int *valid) {     \
         for (size_t i = 0; i < W; ++i) {                                       \
-            const ember_rtc_ray *in = &rays[i < m ? i : 0];                    \
-            valid[i] = i < m ? -1 : 0;                                         \
-            r->org_x[i] = in->org_x;                                           \
-            r->org_y[i] = in->org_y;                                           \
-            r->org_z[i] = in->org_z;                                           \
-            r->tnear[i] = in->tnear;                                           \
-            r->dir_x[i] = in->dir_x;                                           \
-            r->dir_y[i] = in->dir_y;                                           \
-            r->dir_z[i] = in->dir_z;                                           \
+            valid[i] = -1;                                                     \
             r->time[i] = 0.0f;                                                 \
-            r->tfar[i] = in->tfar;                                             \
             r->mask[i] = 0xFFFFFFFFu;                                          \
             r->id[i] = (unsigned int)i;                                        \
             r->flags[i] = 0;                                                   \
         }                                                                      \
+    }                                                                          \
+                                                                               \
+    /* Lane i from one ray. */                                                 \
+    static inline void load_lane##W(struct RTCRay##W *r, size_t i,            \
+                                    const ember_rtc_ray *in) {                 \
+        r->org_x[i] = in->org_x;                                               \
+        r->org_y[i] = in->org_y;                                               \
+        r->org_z[i] = in->org_z;                                               \
+        r->tnear[i] = in->tnear;                                               \
+        r->dir_x[i] = in->dir_x;                                               \
+        r->dir_y[i] = in->dir_y;                                               \
+        r->dir_z[i] = in->dir_z;                                               \
+        r->tfar[i] = in->tfar;                                                 \
+    }                                                                          \
+                                                                               \
+    EMBER_DEFINE_LANES4(W)                                                     \
+                                                                               \
+    /* The varying fields of one packet from rays[0..m] (0 < m <= W); a     \
+     * partial packet (the last of a call) also masks its missing lanes.    \
+     * Lanes i..i+3 go four at a time while all four exist. */              \
+    static inline void load_ray##W(struct RTCRay##W *r, int *valid,            \
+                                   const ember_rtc_ray *rays, size_t m) {      \
+        size_t i = 0;                                                          \
+        for (; EMBER_HAVE_SSE2 && i + EMBER_LANES4 <= m; i += EMBER_LANES4) { \
+            load_lanes4_##W(r, i, rays + i);                                   \
+        }                                                                      \
+        for (; i < W; ++i) {                                                   \
+            valid[i] = i < m ? -1 : 0;                                         \
+            load_lane##W(r, i, &rays[i < m ? i : 0]);                          \
+        }                                                                      \
+    }                                                                          \
+                                                                               \
+    /* Hit i of a packet, or the miss (Rust's `Hit::MISS`). */                 \
+    static inline void store_lane_hit##W(ember_rtc_hit *out,                  \
+                                         const struct RTCRayHit##W *rh,        \
+                                         size_t i) {                           \
+        if (rh->hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) {                    \
+            write_miss(out);                                                   \
+            return;                                                            \
+        }                                                                      \
+        out->t = rh->ray.tfar[i];                                              \
+        out->u = rh->hit.u[i];                                                 \
+        out->v = rh->hit.v[i];                                                 \
+        out->ng_x = rh->hit.Ng_x[i];                                           \
+        out->ng_y = rh->hit.Ng_y[i];                                           \
+        out->ng_z = rh->hit.Ng_z[i];                                           \
+        out->geom_id = rh->hit.geomID[i];                                      \
+        out->prim_id = rh->hit.primID[i];                                      \
     }                                                                          \
                                                                                \
     static void intersect_packets##W(RTCScene scene, query_args *q,            \
@@ -283,6 +364,7 @@ static void occluded_stream(RTCScene scene, query_args *q,
                                      int per_query) {                          \
         padded_rayhit##W p;                                                    \
         RTC_ALIGN(64) int valid[W];                                            \
+        init_packet##W(&p.rh.ray, valid);                                      \
         for (size_t base = 0; base < n; base += W) {                           \
             size_t m = n - base < W ? n - base : W;                            \
             load_ray##W(&p.rh.ray, valid, rays + base, m);                     \
@@ -293,20 +375,13 @@ static void occluded_stream(RTCScene scene, query_args *q,
             mxcsr_guard g = mxcsr_enter(per_query);                            \
             EMBER_INTERSECT(W, valid, scene, &p.rh, q);                        \
             mxcsr_leave(g);                                                    \
-            for (size_t i = 0; i < m; ++i) {                                   \
-                ember_rtc_hit *out = &hits[base + i];                          \
-                if (p.rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) {           \
-                    write_miss(out);                                           \
-                    continue;                                                  \
-                }                                                              \
-                out->t = p.rh.ray.tfar[i];                                     \
-                out->u = p.rh.hit.u[i];                                        \
-                out->v = p.rh.hit.v[i];                                        \
-                out->ng_x = p.rh.hit.Ng_x[i];                                  \
-                out->ng_y = p.rh.hit.Ng_y[i];                                  \
-                out->ng_z = p.rh.hit.Ng_z[i];                                  \
-                out->geom_id = p.rh.hit.geomID[i];                             \
-                out->prim_id = p.rh.hit.primID[i];                             \
+            size_t i = 0;                                                      \
+            for (; EMBER_HAVE_SSE2 && i + EMBER_LANES4 <= m;                   \
+                 i += EMBER_LANES4) {                                          \
+                store_hits4_##W(&hits[base + i], &p.rh, i);                    \
+            }                                                                  \
+            for (; i < m; ++i) {                                               \
+                store_lane_hit##W(&hits[base + i], &p.rh, i);                  \
             }                                                                  \
         }                                                                      \
     }                                                                          \
@@ -316,17 +391,91 @@ static void occluded_stream(RTCScene scene, query_args *q,
                                     size_t n, int per_query) {                 \
         struct RTCRay##W r;                                                    \
         RTC_ALIGN(64) int valid[W];                                            \
+        init_packet##W(&r, valid);                                             \
         for (size_t base = 0; base < n; base += W) {                           \
             size_t m = n - base < W ? n - base : W;                            \
             load_ray##W(&r, valid, rays + base, m);                            \
             mxcsr_guard g = mxcsr_enter(per_query);                            \
             EMBER_OCCLUDED(W, valid, scene, &r, q);                            \
             mxcsr_leave(g);                                                    \
-            for (size_t i = 0; i < m; ++i) {                                   \
+            size_t i = 0;                                                      \
+            for (; EMBER_HAVE_SSE2 && i + EMBER_LANES4 <= m;                   \
+                 i += EMBER_LANES4) {                                          \
+                store_occluded4(&occluded[base + i], &r.tfar[i]);              \
+            }                                                                  \
+            for (; i < m; ++i) {                                               \
                 occluded[base + i] = r.tfar[i] == -INFINITY;                   \
             }                                                                  \
         }                                                                      \
     }
+
+#if EMBER_HAVE_SSE2
+/* Four rays into lanes i..i+3 (i a multiple of 4, so the lane stores are
+ * aligned), and four hits back: the transposes of the four-lane step. */
+#define EMBER_DEFINE_LANES4(W)                                                 \
+    static inline void load_lanes4_##W(struct RTCRay##W *r, size_t i,         \
+                                       const ember_rtc_ray *in) {              \
+        __m128 o0 = _mm_loadu_ps(&in[0].org_x);                                \
+        __m128 o1 = _mm_loadu_ps(&in[1].org_x);                                \
+        __m128 o2 = _mm_loadu_ps(&in[2].org_x);                                \
+        __m128 o3 = _mm_loadu_ps(&in[3].org_x);                                \
+        __m128 d0 = _mm_loadu_ps(&in[0].dir_x);                                \
+        __m128 d1 = _mm_loadu_ps(&in[1].dir_x);                                \
+        __m128 d2 = _mm_loadu_ps(&in[2].dir_x);                                \
+        __m128 d3 = _mm_loadu_ps(&in[3].dir_x);                                \
+        _MM_TRANSPOSE4_PS(o0, o1, o2, o3);                                     \
+        _MM_TRANSPOSE4_PS(d0, d1, d2, d3);                                     \
+        _mm_store_ps(&r->org_x[i], o0);                                        \
+        _mm_store_ps(&r->org_y[i], o1);                                        \
+        _mm_store_ps(&r->org_z[i], o2);                                        \
+        _mm_store_ps(&r->tnear[i], o3);                                        \
+        _mm_store_ps(&r->dir_x[i], d0);                                        \
+        _mm_store_ps(&r->dir_y[i], d1);                                        \
+        _mm_store_ps(&r->dir_z[i], d2);                                        \
+        _mm_store_ps(&r->tfar[i], d3);                                         \
+    }                                                                          \
+                                                                               \
+    /* A miss (geomID ~0) becomes t = +inf, u = v = ng = 0, prim_id = ~0,   \
+     * as `write_miss`; the other lanes keep Embree's values. */              \
+    static inline void store_hits4_##W(ember_rtc_hit *out,                    \
+                                       const struct RTCRayHit##W *rh,          \
+                                       size_t i) {                             \
+        __m128i geom = _mm_load_si128((const __m128i *)&rh->hit.geomID[i]);   \
+        __m128 miss = _mm_castsi128_ps(                                        \
+            _mm_cmpeq_epi32(geom, _mm_set1_epi32(-1)));                        \
+        __m128 t = _mm_or_ps(_mm_and_ps(miss, _mm_set1_ps(INFINITY)),          \
+                             _mm_andnot_ps(miss, _mm_load_ps(&rh->ray.tfar[i]))); \
+        __m128 u = _mm_andnot_ps(miss, _mm_load_ps(&rh->hit.u[i]));            \
+        __m128 v = _mm_andnot_ps(miss, _mm_load_ps(&rh->hit.v[i]));            \
+        __m128 nx = _mm_andnot_ps(miss, _mm_load_ps(&rh->hit.Ng_x[i]));        \
+        __m128 ny = _mm_andnot_ps(miss, _mm_load_ps(&rh->hit.Ng_y[i]));        \
+        __m128 nz = _mm_andnot_ps(miss, _mm_load_ps(&rh->hit.Ng_z[i]));        \
+        __m128 g = _mm_castsi128_ps(geom);                                     \
+        __m128 prim = _mm_or_ps(                                               \
+            miss, _mm_load_ps((const float *)&rh->hit.primID[i]));             \
+        _MM_TRANSPOSE4_PS(t, u, v, nx);                                        \
+        _MM_TRANSPOSE4_PS(ny, nz, g, prim);                                    \
+        _mm_storeu_ps(&out[0].t, t);                                           \
+        _mm_storeu_ps(&out[0].ng_y, ny);                                       \
+        _mm_storeu_ps(&out[1].t, u);                                           \
+        _mm_storeu_ps(&out[1].ng_y, nz);                                       \
+        _mm_storeu_ps(&out[2].t, v);                                           \
+        _mm_storeu_ps(&out[2].ng_y, g);                                        \
+        _mm_storeu_ps(&out[3].t, nx);                                          \
+        _mm_storeu_ps(&out[3].ng_y, prim);                                     \
+    }
+#else
+#define EMBER_DEFINE_LANES4(W)                                                 \
+    static inline void load_lanes4_##W(struct RTCRay##W *r, size_t i,         \
+                                       const ember_rtc_ray *in) {              \
+        (void)r, (void)i, (void)in;                                            \
+    }                                                                          \
+    static inline void store_hits4_##W(ember_rtc_hit *out,                    \
+                                       const struct RTCRayHit##W *rh,          \
+                                       size_t i) {                             \
+        (void)out, (void)rh, (void)i;                                          \
+    }
+#endif
 
 EMBER_DEFINE_PACKETS(4)
 EMBER_DEFINE_PACKETS(8)
