@@ -204,3 +204,58 @@ embree_test! {
         assert_eq!(batched_ids, sequential_ids);
     }
 }
+
+embree_test! {
+    /// The packet modes check validity in the shim, four lanes at a time or
+    /// lane by lane in a partial packet's tail: every invalid kind and the
+    /// valid boundary cases, in every lane of batches that end on a full
+    /// group of four and one past it, must be answered as the single-ray
+    /// path (which filters in Rust with `Ray::is_valid`) answers them.
+    fn every_invalid_kind_in_every_lane_matches_single_rays() {
+        let accel = build(&junk_mixed_scene());
+        let scene = accel.scene();
+        let o = glam::Vec3::new(0.0, 0.0, -5.0);
+        let d = glam::Vec3::Z;
+        let above = f32::from_bits(Ray::MAX_COORDINATE.to_bits() + 1);
+        let mut special = invalid_rays();
+        special.extend([
+            Ray::segment(o, d, -0.0, 10.0),
+            Ray::segment(o, d, 3.0, 3.0),
+            Ray::segment(o, d, 0.0, -0.0),
+            Ray::segment(o, d, 0.0, f32::INFINITY),
+            Ray::new(glam::Vec3::new(Ray::MAX_COORDINATE, 0.0, -5.0), d),
+            Ray::new(o, glam::Vec3::new(0.0, -Ray::MAX_COORDINATE, 1.0)),
+            Ray::new(glam::Vec3::new(0.0, -above, -5.0), d),
+            Ray::new(o, glam::Vec3::new(above, 0.0, 1.0)),
+            Ray::new(o, glam::Vec3::new(-0.0, 0.0, -0.0)),
+            Ray::segment(o, d, -f32::MIN_POSITIVE, 10.0),
+            Ray::segment(o, d, 0.0, -f32::MIN_POSITIVE),
+        ]);
+        assert!(special.iter().any(|r| r.is_valid()) && special.iter().any(|r| !r.is_valid()));
+        let base = random_rays(20, 5);
+        for mode in supported_modes(scene.device_info()) {
+            let options = BatchOptions { mode, coherent: false };
+            for n in [19, 20] {
+                for lane in 0..n {
+                    for s in &special {
+                        let mut rays = base[..n].to_vec();
+                        rays[lane] = *s;
+                        let mut hits = vec![Hit { t: -1.0, ..Hit::MISS }; n];
+                        scene.intersect_batch(&rays, &mut hits, options).expect("batch");
+                        let mut occluded = vec![true; n];
+                        scene.occluded_batch(&rays, &mut occluded, options).expect("batch");
+                        for (i, r) in rays.iter().enumerate() {
+                            let single = accel.intersect(r).unwrap_or(Hit::MISS);
+                            let ids = |h: &Hit| (h.geom_id, h.prim_id);
+                            assert_eq!(ids(&hits[i]), ids(&single), "{mode:?} n {n} lane {lane} ray {i} {r:?}");
+                            if !single.is_hit() {
+                                assert_eq!(hits[i], Hit::MISS, "{mode:?} ray {i} {r:?}");
+                            }
+                            assert_eq!(occluded[i], accel.occluded(r), "{mode:?} n {n} ray {i} {r:?}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

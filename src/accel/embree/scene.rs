@@ -493,7 +493,8 @@ impl CommittedScene {
     }
 
     /// One chunk of [`CommittedScene::intersect_runs`]: validated, traced
-    /// and mapped while it is in L1.
+    /// and mapped while it is in L1. The packet modes take the chunk whole:
+    /// the shim masks invalid rays off as it converts them into packets.
     fn intersect_chunk(
         &self,
         rays: &[Ray],
@@ -501,6 +502,9 @@ impl CommittedScene {
         mode: u32,
         flags: u32,
     ) -> Result<(), AccelError> {
+        if masks_invalid_rays(mode) {
+            return self.intersect_valid(rays, hits, mode, flags);
+        }
         for_each_run(rays, |range, valid| {
             let out = &mut hits[range.clone()];
             if !valid {
@@ -511,7 +515,8 @@ impl CommittedScene {
         })
     }
 
-    /// One shim call on rays known to be valid, then the id mapping.
+    /// One shim call on rays known to be valid (or any rays, in a mode that
+    /// [`masks_invalid_rays`]), then the id mapping.
     fn intersect_valid(
         &self,
         rays: &[Ray],
@@ -519,10 +524,12 @@ impl CommittedScene {
         mode: u32,
         flags: u32,
     ) -> Result<(), AccelError> {
-        debug_assert!(rays.iter().all(is_traceable) && rays.len() == hits.len());
+        debug_assert!(masks_invalid_rays(mode) || rays.iter().all(is_traceable));
+        debug_assert_eq!(rays.len(), hits.len());
         // SAFETY: committed scene; every ray of `rays` is valid (checked by
-        // the callers: `for_each_run` or `TraceableRays`) and `hits` has
-        // the same length, both live for the call.
+        // the callers: `for_each_run` or `TraceableRays`) or the mode masks
+        // invalid ones off in the shim, and `hits` has the same length,
+        // both live for the call.
         check(unsafe {
             ffi::ember_rtc_intersect_batch(
                 self.raw(),
@@ -539,7 +546,8 @@ impl CommittedScene {
         Ok(())
     }
 
-    /// One shim call of occlusion queries on rays known to be valid.
+    /// One shim call of occlusion queries on rays known to be valid (or
+    /// any rays, as in [`CommittedScene::intersect_valid`]).
     fn occluded_valid(
         &self,
         rays: &[Ray],
@@ -547,7 +555,8 @@ impl CommittedScene {
         mode: u32,
         flags: u32,
     ) -> Result<(), AccelError> {
-        debug_assert!(rays.iter().all(is_traceable) && rays.len() == occluded.len());
+        debug_assert!(masks_invalid_rays(mode) || rays.iter().all(is_traceable));
+        debug_assert_eq!(rays.len(), occluded.len());
         // SAFETY: as in `intersect_valid`; the shim writes C `bool`s (0 or
         // 1), valid Rust `bool`s.
         check(unsafe {
@@ -611,7 +620,8 @@ impl CommittedScene {
         chunks.try_for_each(|(rays, occluded)| self.occluded_chunk(rays, occluded, mode, flags))
     }
 
-    /// One chunk of [`CommittedScene::occluded_runs`].
+    /// One chunk of [`CommittedScene::occluded_runs`] (packet modes whole,
+    /// as in [`CommittedScene::intersect_chunk`]).
     fn occluded_chunk(
         &self,
         rays: &[Ray],
@@ -619,6 +629,9 @@ impl CommittedScene {
         mode: u32,
         flags: u32,
     ) -> Result<(), AccelError> {
+        if masks_invalid_rays(mode) {
+            return self.occluded_valid(rays, occluded, mode, flags);
+        }
         for_each_run(rays, |range, valid| {
             let out = &mut occluded[range.clone()];
             if !valid {
@@ -636,6 +649,18 @@ impl CommittedScene {
 /// once per pass (measured: up to ~15% of the rays/s of coherent streams).
 /// A multiple of every packet width and of the shim's stream chunk (64).
 const BATCH_CHUNK: usize = 256;
+
+/// Whether the shim's batch calls in `mode` (a shim mode code) check every
+/// ray themselves: the packet modes test [`Ray::is_valid`] on the packet
+/// lanes they convert anyway and mask invalid rays off (`shim_trace.c`),
+/// which costs a fraction of the separate pass over the rays
+/// ([`for_each_run`]) that the loop and stream modes still need.
+fn masks_invalid_rays(mode: u32) -> bool {
+    matches!(
+        mode,
+        ffi::MODE_PACKET4 | ffi::MODE_PACKET8 | ffi::MODE_PACKET16
+    )
+}
 
 fn flags(options: BatchOptions) -> u32 {
     if options.coherent { ffi::COHERENT } else { 0 }

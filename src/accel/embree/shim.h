@@ -14,8 +14,12 @@
  *    denormals-are-zero, traces, and restores MXCSR before it returns, so the
  *    caller's floating-point environment is never changed.
  *  - Rays: the caller passes only valid rays (finite origin and direction,
- *    non-zero direction, 0 <= tnear <= tfar, tfar not NaN). Debian's Embree is
- *    built without invalid-ray protection.
+ *    non-zero direction, 0 <= tnear <= tfar, tfar not NaN; Rust's
+ *    `Ray::is_valid`). Debian's Embree is built without invalid-ray
+ *    protection. Exception: the batch and native calls in the packet modes
+ *    take any rays; they check each one as they convert it into a packet
+ *    lane, mask invalid ones off (never handing them to Embree) and report
+ *    them as misses and not occluded.
  *  - Masks: every geometry gets mask 0xFFFFFFFF and every ray mask 0xFFFFFFFF,
  *    so Embree 3 (geometry mask default ~0) and Embree 4 (default 1) agree.
  *  - Hits are Embree's raw answer: `prim_id` is the index in the buffer that

@@ -247,22 +247,26 @@ static void occluded_stream(RTCScene scene, query_args *q,
 #endif
 
 /*
- * Packets of W rays in Embree's SoA layout. Lanes past the end of the input
- * are masked off in `valid` and hold a copy of lane 0, so even masked
- * arithmetic only ever sees a valid ray.
+ * Packets of W rays in Embree's SoA layout. The packet calls take any rays:
+ * a lane whose ray fails `Ray::is_valid` (restated below) is masked off in
+ * `valid`, as are the lanes past the end of the input, and such a lane
+ * holds a fixed valid ray (`dummy_ray`), so even masked arithmetic only
+ * ever sees a valid ray. Embree leaves masked lanes alone, so their hit
+ * stays a miss (geomID ~0) and their occlusion flag false (tfar 0).
  *
  * The conversion is most of the shim's cost per ray, so it does only what
  * changes from packet to packet:
- *  - fields ember never varies (time, mask, id, flags) and the valid mask
- *    of full packets are written once per call: Embree only reads them (a
- *    closest-hit query writes `tfar` and the hit, an occlusion query sets
- *    `tfar` to -inf; Embree API, rtcIntersect1/rtcOccluded1);
+ *  - fields ember never varies (time, mask, id, flags) are written once per
+ *    call: Embree only reads them (a closest-hit query writes `tfar` and the
+ *    hit, an occlusion query sets `tfar` to -inf; Embree API,
+ *    rtcIntersect1/rtcOccluded1);
  *  - with SSE2 (every x86-64 CPU), four rays at a time become four lanes
  *    with two 4x4 transposes (16-byte loads of `org|tnear` and `dir|tfar`,
- *    16-byte stores of the lanes), and four hits go back the same way, the
- *    misses selected by a mask; occlusion flags are four compares packed
- *    into four bytes. Scalar code handles the tail of a partial packet and
- *    targets without SSE2, with the same results bit for bit.
+ *    16-byte stores of the lanes), checked for validity on the lanes, and
+ *    four hits go back the same way, the misses selected by a mask;
+ *    occlusion flags are four compares packed into four bytes. Scalar code
+ *    handles the tail of a partial packet and targets without SSE2, with
+ *    the same results bit for bit.
  */
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -273,6 +277,46 @@ static void occluded_stream(RTCScene scene, query_args *q,
 
 /* Lanes per transpose step. */
 #define EMBER_LANES4 4
+
+/*
+ * `Ray::is_valid` (src/geometry/ray.rs) on the bit patterns, the same
+ * integer formulation: every origin and direction coordinate of magnitude
+ * at most EMBER_MAX_COORDINATE (Embree's FLT_LARGE, `Ray::MAX_COORDINATE`), tnear
+ * finite, tfar not NaN, neither negative (-0 is not), tnear <= tfar, and a
+ * non-zero direction. tests/embree_batch.rs checks every invalid kind in
+ * every lane against the single-ray path, which filters in Rust.
+ */
+#define EMBER_MAX_COORDINATE 1.844e18f
+#define EMBER_ABS_BITS 0x7fffffffu
+#define EMBER_INF_BITS 0x7f800000u
+
+static inline uint32_t float_bits(float x) {
+    uint32_t b;
+    memcpy(&b, &x, sizeof b);
+    return b;
+}
+
+static inline int ray_is_valid(const ember_rtc_ray *r) {
+    const float f[8] = {r->org_x, r->org_y, r->org_z, r->tnear,
+                        r->dir_x, r->dir_y, r->dir_z, r->tfar};
+    uint32_t a[8];
+    for (int k = 0; k < 8; ++k) {
+        a[k] = float_bits(f[k]) & EMBER_ABS_BITS;
+    }
+    uint32_t bad = (a[3] >= EMBER_INF_BITS) | (a[7] > EMBER_INF_BITS);
+    for (int k = 0; k < 7; ++k) {
+        bad |= k != 3 && a[k] > float_bits(EMBER_MAX_COORDINATE);
+    }
+    bad |= (a[4] | a[5] | a[6]) == 0;
+    bad |= (float_bits(r->tnear) >> 31) & (a[3] != 0);
+    bad |= (float_bits(r->tfar) >> 31) & (a[7] != 0);
+    bad |= a[3] > a[7];
+    return !bad;
+}
+
+/* What a masked lane holds: valid, and tfar 0 is not an occlusion. */
+static const ember_rtc_ray dummy_ray = {0.0f, 0.0f, 0.0f, 0.0f,
+                                        0.0f, 0.0f, 1.0f, 0.0f};
 
 #if EMBER_HAVE_SSE2
 /* The flags of four occlusion queries (tfar = -inf: something was hit) as
@@ -298,11 +342,9 @@ static inline void store_occluded4(bool *out, const float *tfar) {
         unsigned char slack[EMBER_SLACK_BYTES];                                \
     } padded_rayhit##W;                                                        \
                                                                                \
-    /* Once per call: the fields Embree only reads and ember never varies,  \
-     * and every lane valid. */                                                \
-    static inline void init_packet##W(struct RTCRay##W *r, int *valid) {     \
+    /* Once per call: the fields Embree only reads and ember never varies. */ \
+    static inline void init_packet##W(struct RTCRay##W *r) {                  \
         for (size_t i = 0; i < W; ++i) {                                       \
-            valid[i] = -1;                                                     \
             r->time[i] = 0.0f;                                                 \
             r->mask[i] = 0xFFFFFFFFu;                                          \
             r->id[i] = (unsigned int)i;                                        \
@@ -325,18 +367,18 @@ static inline void store_occluded4(bool *out, const float *tfar) {
                                                                                \
     EMBER_DEFINE_LANES4(W)                                                     \
                                                                                \
-    /* The varying fields of one packet from rays[0..m] (0 < m <= W); a     \
-     * partial packet (the last of a call) also masks its missing lanes.    \
-     * Lanes i..i+3 go four at a time while all four exist. */              \
+    /* The varying fields of one packet from rays[0..m] (0 < m <= W) and    \
+     * its valid mask. Lanes i..i+3 go four at a time while all four exist. */ \
     static inline void load_ray##W(struct RTCRay##W *r, int *valid,            \
                                    const ember_rtc_ray *rays, size_t m) {      \
         size_t i = 0;                                                          \
         for (; EMBER_HAVE_SSE2 && i + EMBER_LANES4 <= m; i += EMBER_LANES4) { \
-            load_lanes4_##W(r, i, rays + i);                                   \
+            load_lanes4_##W(r, valid, i, rays + i);                            \
         }                                                                      \
         for (; i < W; ++i) {                                                   \
-            valid[i] = i < m ? -1 : 0;                                         \
-            load_lane##W(r, i, &rays[i < m ? i : 0]);                          \
+            int ok = i < m && ray_is_valid(&rays[i]);                          \
+            valid[i] = ok ? -1 : 0;                                            \
+            load_lane##W(r, i, ok ? &rays[i] : &dummy_ray);                    \
         }                                                                      \
     }                                                                          \
                                                                                \
@@ -364,7 +406,7 @@ static inline void store_occluded4(bool *out, const float *tfar) {
                                      int per_query) {                          \
         padded_rayhit##W p;                                                    \
         RTC_ALIGN(64) int valid[W];                                            \
-        init_packet##W(&p.rh.ray, valid);                                      \
+        init_packet##W(&p.rh.ray);                                              \
         for (size_t base = 0; base < n; base += W) {                           \
             size_t m = n - base < W ? n - base : W;                            \
             load_ray##W(&p.rh.ray, valid, rays + base, m);                     \
@@ -391,7 +433,7 @@ static inline void store_occluded4(bool *out, const float *tfar) {
                                     size_t n, int per_query) {                 \
         struct RTCRay##W r;                                                    \
         RTC_ALIGN(64) int valid[W];                                            \
-        init_packet##W(&r, valid);                                             \
+        init_packet##W(&r);                                                    \
         for (size_t base = 0; base < n; base += W) {                           \
             size_t m = n - base < W ? n - base : W;                            \
             load_ray##W(&r, valid, rays + base, m);                            \
@@ -410,11 +452,48 @@ static inline void store_occluded4(bool *out, const float *tfar) {
     }
 
 #if EMBER_HAVE_SSE2
+/* `ray_is_valid` of four lanes (org, tnear, dir, tfar as SoA vectors): ~0
+ * in a lane whose ray is invalid. Magnitudes fit in 31 bits, so the signed
+ * compares order them as unsigned ones would. */
+static inline __m128i lanes4_invalid(__m128 ox, __m128 oy, __m128 oz,
+                                     __m128 tnear, __m128 dx, __m128 dy,
+                                     __m128 dz, __m128 tfar) {
+    const __m128i abs_bits = _mm_set1_epi32((int)EMBER_ABS_BITS);
+    const __m128i large = _mm_castps_si128(_mm_set1_ps(EMBER_MAX_COORDINATE));
+    const __m128i inf = _mm_set1_epi32((int)EMBER_INF_BITS);
+    const __m128i zero = _mm_setzero_si128();
+    __m128i ax = _mm_and_si128(_mm_castps_si128(ox), abs_bits);
+    __m128i ay = _mm_and_si128(_mm_castps_si128(oy), abs_bits);
+    __m128i az = _mm_and_si128(_mm_castps_si128(oz), abs_bits);
+    __m128i bx = _mm_and_si128(_mm_castps_si128(dx), abs_bits);
+    __m128i by = _mm_and_si128(_mm_castps_si128(dy), abs_bits);
+    __m128i bz = _mm_and_si128(_mm_castps_si128(dz), abs_bits);
+    __m128i tn = _mm_castps_si128(tnear);
+    __m128i tf = _mm_castps_si128(tfar);
+    __m128i atn = _mm_and_si128(tn, abs_bits);
+    __m128i atf = _mm_and_si128(tf, abs_bits);
+    __m128i bad = _mm_or_si128(
+        _mm_or_si128(_mm_cmpgt_epi32(ax, large), _mm_cmpgt_epi32(ay, large)),
+        _mm_or_si128(_mm_cmpgt_epi32(az, large), _mm_cmpgt_epi32(bx, large)));
+    bad = _mm_or_si128(bad, _mm_or_si128(_mm_cmpgt_epi32(by, large),
+                                         _mm_cmpgt_epi32(bz, large)));
+    /* tnear >= inf (inf or NaN); tfar > inf (NaN). */
+    bad = _mm_or_si128(bad, _mm_cmpgt_epi32(atn, _mm_sub_epi32(inf, _mm_set1_epi32(1))));
+    bad = _mm_or_si128(bad, _mm_cmpgt_epi32(atf, inf));
+    /* Zero direction. */
+    bad = _mm_or_si128(bad, _mm_cmpeq_epi32(_mm_or_si128(bx, _mm_or_si128(by, bz)), zero));
+    /* Negative: sign bit set and not -0. */
+    bad = _mm_or_si128(bad, _mm_andnot_si128(_mm_cmpeq_epi32(atn, zero), _mm_srai_epi32(tn, 31)));
+    bad = _mm_or_si128(bad, _mm_andnot_si128(_mm_cmpeq_epi32(atf, zero), _mm_srai_epi32(tf, 31)));
+    /* tnear > tfar (both non-negative here, so their magnitudes order them). */
+    return _mm_or_si128(bad, _mm_cmpgt_epi32(atn, atf));
+}
+
 /* Four rays into lanes i..i+3 (i a multiple of 4, so the lane stores are
  * aligned), and four hits back: the transposes of the four-lane step. */
 #define EMBER_DEFINE_LANES4(W)                                                 \
-    static inline void load_lanes4_##W(struct RTCRay##W *r, size_t i,         \
-                                       const ember_rtc_ray *in) {              \
+    static inline void load_lanes4_##W(struct RTCRay##W *r, int *valid,       \
+                                       size_t i, const ember_rtc_ray *in) {    \
         __m128 o0 = _mm_loadu_ps(&in[0].org_x);                                \
         __m128 o1 = _mm_loadu_ps(&in[1].org_x);                                \
         __m128 o2 = _mm_loadu_ps(&in[2].org_x);                                \
@@ -433,6 +512,15 @@ static inline void store_occluded4(bool *out, const float *tfar) {
         _mm_store_ps(&r->dir_y[i], d1);                                        \
         _mm_store_ps(&r->dir_z[i], d2);                                        \
         _mm_store_ps(&r->tfar[i], d3);                                         \
+        __m128i bad = lanes4_invalid(o0, o1, o2, o3, d0, d1, d2, d3);          \
+        _mm_store_si128((__m128i *)&valid[i],                                  \
+                        _mm_cmpeq_epi32(bad, _mm_setzero_si128()));            \
+        int any = _mm_movemask_ps(_mm_castsi128_ps(bad));                      \
+        for (size_t k = 0; any != 0 && k < EMBER_LANES4; ++k) {                \
+            if (any & (1 << k)) {                                              \
+                load_lane##W(r, i + k, &dummy_ray);                            \
+            }                                                                  \
+        }                                                                      \
     }                                                                          \
                                                                                \
     /* A miss (geomID ~0) becomes t = +inf, u = v = ng = 0, prim_id = ~0,   \
@@ -466,9 +554,9 @@ static inline void store_occluded4(bool *out, const float *tfar) {
     }
 #else
 #define EMBER_DEFINE_LANES4(W)                                                 \
-    static inline void load_lanes4_##W(struct RTCRay##W *r, size_t i,         \
-                                       const ember_rtc_ray *in) {              \
-        (void)r, (void)i, (void)in;                                            \
+    static inline void load_lanes4_##W(struct RTCRay##W *r, int *valid,       \
+                                       size_t i, const ember_rtc_ray *in) {    \
+        (void)r, (void)valid, (void)i, (void)in;                               \
     }                                                                          \
     static inline void store_hits4_##W(ember_rtc_hit *out,                    \
                                        const struct RTCRayHit##W *rh,          \
