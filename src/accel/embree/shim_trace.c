@@ -275,6 +275,30 @@ static void occluded_stream(RTCScene scene, query_args *q,
 #define EMBER_HAVE_SSE2 0
 #endif
 
+/*
+ * The packet loops are compiled twice, for baseline x86-64 and for AVX2,
+ * and the loader picks one by CPU (GCC/Clang `target_clones`, an ELF
+ * ifunc): the same SSE intrinsics with VEX's three-operand encoding need
+ * none of the register copies of two-operand SSE (callgrind, Cornell, 8-wide
+ * packets: 59 instructions a sample fewer, a quarter of the conversion).
+ * Embree dispatches its own kernels independently.
+ */
+#if EMBER_HAVE_SSE2 && defined(__x86_64__) && defined(__ELF__) &&              \
+    defined(__has_attribute)
+#if __has_attribute(target_clones)
+#define EMBER_CLONES __attribute__((target_clones("avx2", "default")))
+#endif
+#endif
+#ifndef EMBER_CLONES
+#define EMBER_CLONES
+#endif
+/* What the packet loops call, inlined into each clone. */
+#if defined(__GNUC__)
+#define EMBER_INLINE static inline __attribute__((always_inline))
+#else
+#define EMBER_INLINE static inline
+#endif
+
 /* Lanes per transpose step. */
 #define EMBER_LANES4 4
 
@@ -296,7 +320,7 @@ static inline uint32_t float_bits(float x) {
     return b;
 }
 
-static inline int ray_is_valid(const ember_rtc_ray *r) {
+EMBER_INLINE int ray_is_valid(const ember_rtc_ray *r) {
     const float f[8] = {r->org_x, r->org_y, r->org_z, r->tnear,
                         r->dir_x, r->dir_y, r->dir_z, r->tfar};
     uint32_t a[8];
@@ -324,14 +348,14 @@ static const ember_rtc_ray dummy_ray = {0.0f, 0.0f, 0.0f, 0.0f,
  * product by 1 + 2^7 + 2^14 + 2^21 puts copies of bits 0..3 at 0..3,
  * 7..10, 14..17 and 21..24, which never overlap, so no carry disturbs
  * bits 0, 8, 16 and 24. */
-static inline void store_occluded4(bool *out, const float *tfar) {
+EMBER_INLINE void store_occluded4(bool *out, const float *tfar) {
     __m128 hit = _mm_cmpeq_ps(_mm_load_ps(tfar), _mm_set1_ps(-INFINITY));
     uint32_t bits = (uint32_t)_mm_movemask_ps(hit);
     uint32_t bytes = (bits * 0x204081u) & 0x01010101u;
     memcpy(out, &bytes, sizeof bytes);
 }
 #else
-static inline void store_occluded4(bool *out, const float *tfar) {
+EMBER_INLINE void store_occluded4(bool *out, const float *tfar) {
     (void)out, (void)tfar;
 }
 #endif
@@ -343,7 +367,7 @@ static inline void store_occluded4(bool *out, const float *tfar) {
     } padded_rayhit##W;                                                        \
                                                                                \
     /* Once per call: the fields Embree only reads and ember never varies. */ \
-    static inline void init_packet##W(struct RTCRay##W *r) {                  \
+    EMBER_INLINE void init_packet##W(struct RTCRay##W *r) {                  \
         for (size_t i = 0; i < W; ++i) {                                       \
             r->time[i] = 0.0f;                                                 \
             r->mask[i] = 0xFFFFFFFFu;                                          \
@@ -353,7 +377,7 @@ static inline void store_occluded4(bool *out, const float *tfar) {
     }                                                                          \
                                                                                \
     /* Lane i from one ray. */                                                 \
-    static inline void load_lane##W(struct RTCRay##W *r, size_t i,            \
+    EMBER_INLINE void load_lane##W(struct RTCRay##W *r, size_t i,            \
                                     const ember_rtc_ray *in) {                 \
         r->org_x[i] = in->org_x;                                               \
         r->org_y[i] = in->org_y;                                               \
@@ -369,7 +393,7 @@ static inline void store_occluded4(bool *out, const float *tfar) {
                                                                                \
     /* The varying fields of one packet from rays[0..m] (0 < m <= W) and    \
      * its valid mask. Lanes i..i+3 go four at a time while all four exist. */ \
-    static inline void load_ray##W(struct RTCRay##W *r, int *valid,            \
+    EMBER_INLINE void load_ray##W(struct RTCRay##W *r, int *valid,            \
                                    const ember_rtc_ray *rays, size_t m) {      \
         size_t i = 0;                                                          \
         for (; EMBER_HAVE_SSE2 && i + EMBER_LANES4 <= m; i += EMBER_LANES4) { \
@@ -383,7 +407,7 @@ static inline void store_occluded4(bool *out, const float *tfar) {
     }                                                                          \
                                                                                \
     /* Hit i of a packet, or the miss (Rust's `Hit::MISS`). */                 \
-    static inline void store_lane_hit##W(ember_rtc_hit *out,                  \
+    EMBER_INLINE void store_lane_hit##W(ember_rtc_hit *out,                  \
                                          const struct RTCRayHit##W *rh,        \
                                          size_t i) {                           \
         if (rh->hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) {                    \
@@ -400,7 +424,8 @@ static inline void store_occluded4(bool *out, const float *tfar) {
         out->prim_id = rh->hit.primID[i];                                      \
     }                                                                          \
                                                                                \
-    static void intersect_packets##W(RTCScene scene, query_args *q,            \
+    EMBER_CLONES static void intersect_packets##W(                             \
+        RTCScene scene, query_args *q,                                         \
                                      const ember_rtc_ray *rays,                \
                                      ember_rtc_hit *hits, size_t n,            \
                                      int per_query) {                          \
@@ -428,7 +453,8 @@ static inline void store_occluded4(bool *out, const float *tfar) {
         }                                                                      \
     }                                                                          \
                                                                                \
-    static void occluded_packets##W(RTCScene scene, query_args *q,             \
+    EMBER_CLONES static void occluded_packets##W(                              \
+        RTCScene scene, query_args *q,                                         \
                                     const ember_rtc_ray *rays, bool *occluded, \
                                     size_t n, int per_query) {                 \
         struct RTCRay##W r;                                                    \
@@ -455,7 +481,7 @@ static inline void store_occluded4(bool *out, const float *tfar) {
 /* `ray_is_valid` of four lanes (org, tnear, dir, tfar as SoA vectors): ~0
  * in a lane whose ray is invalid. Magnitudes fit in 31 bits, so the signed
  * compares order them as unsigned ones would. */
-static inline __m128i lanes4_invalid(__m128 ox, __m128 oy, __m128 oz,
+EMBER_INLINE __m128i lanes4_invalid(__m128 ox, __m128 oy, __m128 oz,
                                      __m128 tnear, __m128 dx, __m128 dy,
                                      __m128 dz, __m128 tfar) {
     const __m128i abs_bits = _mm_set1_epi32((int)EMBER_ABS_BITS);
@@ -492,7 +518,7 @@ static inline __m128i lanes4_invalid(__m128 ox, __m128 oy, __m128 oz,
 /* Four rays into lanes i..i+3 (i a multiple of 4, so the lane stores are
  * aligned), and four hits back: the transposes of the four-lane step. */
 #define EMBER_DEFINE_LANES4(W)                                                 \
-    static inline void load_lanes4_##W(struct RTCRay##W *r, int *valid,       \
+    EMBER_INLINE void load_lanes4_##W(struct RTCRay##W *r, int *valid,       \
                                        size_t i, const ember_rtc_ray *in) {    \
         __m128 o0 = _mm_loadu_ps(&in[0].org_x);                                \
         __m128 o1 = _mm_loadu_ps(&in[1].org_x);                                \
@@ -525,7 +551,7 @@ static inline __m128i lanes4_invalid(__m128 ox, __m128 oy, __m128 oz,
                                                                                \
     /* A miss (geomID ~0) becomes t = +inf, u = v = ng = 0, prim_id = ~0,   \
      * as `write_miss`; the other lanes keep Embree's values. */              \
-    static inline void store_hits4_##W(ember_rtc_hit *out,                    \
+    EMBER_INLINE void store_hits4_##W(ember_rtc_hit *out,                    \
                                        const struct RTCRayHit##W *rh,          \
                                        size_t i) {                             \
         __m128i geom = _mm_load_si128((const __m128i *)&rh->hit.geomID[i]);   \
@@ -554,11 +580,11 @@ static inline __m128i lanes4_invalid(__m128 ox, __m128 oy, __m128 oz,
     }
 #else
 #define EMBER_DEFINE_LANES4(W)                                                 \
-    static inline void load_lanes4_##W(struct RTCRay##W *r, int *valid,       \
+    EMBER_INLINE void load_lanes4_##W(struct RTCRay##W *r, int *valid,       \
                                        size_t i, const ember_rtc_ray *in) {    \
         (void)r, (void)valid, (void)i, (void)in;                               \
     }                                                                          \
-    static inline void store_hits4_##W(ember_rtc_hit *out,                    \
+    EMBER_INLINE void store_hits4_##W(ember_rtc_hit *out,                    \
                                        const struct RTCRayHit##W *rh,          \
                                        size_t i) {                             \
         (void)out, (void)rh, (void)i;                                          \
