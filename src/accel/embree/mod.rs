@@ -19,9 +19,10 @@
 //! (`AccelError::Embree { call, message }`); MXCSR is saved, FTZ/DAZ set,
 //! and restored around every query, so Rust never runs with them set; ray
 //! and geometry masks are pinned to `0xFFFFFFFF` so Embree 3 and 4 agree;
-//! invalid rays ([`Ray::is_valid`]) are filtered here and never reach Embree
-//! (Debian's build has no invalid-ray protection); primitive ids are mapped
-//! back to input face/sphere indices.
+//! invalid rays ([`Ray::is_valid`]) are filtered here (or, in the packet
+//! batch modes, masked off by the shim as it builds the packets) and never
+//! reach Embree (Debian's build has no invalid-ray protection); primitive ids
+//! are mapped back to input face/sphere indices.
 
 #![allow(unsafe_code)]
 #![deny(clippy::undocumented_unsafe_blocks)]

@@ -277,14 +277,14 @@ static void occluded_stream(RTCScene scene, query_args *q,
 
 /*
  * The packet loops are compiled twice, for baseline x86-64 and for AVX2,
- * and the loader picks one by CPU (GCC/Clang `target_clones`, an ELF
+ * and the loader picks one by CPU (GCC/Clang `target_clones`, a glibc
  * ifunc): the same SSE intrinsics with VEX's three-operand encoding need
  * none of the register copies of two-operand SSE (callgrind, Cornell, 8-wide
- * packets: 59 instructions a sample fewer, a quarter of the conversion).
+ * packets: 59 instructions a sample fewer, a fifth of the conversion).
  * Embree dispatches its own kernels independently.
  */
 #if EMBER_HAVE_SSE2 && defined(__x86_64__) && defined(__ELF__) &&              \
-    defined(__has_attribute)
+    defined(__GLIBC__) && defined(__has_attribute)
 #if __has_attribute(target_clones)
 #define EMBER_CLONES __attribute__((target_clones("avx2", "default")))
 #endif
