@@ -235,6 +235,39 @@ impl D8 {
     pub fn to_f32(self) -> F8 {
         F8(lanes(|i| self.0[i] as f32))
     }
+
+    /// The lanes rounded toward zero to integers ([`f64::trunc`]).
+    #[inline(always)]
+    pub fn trunc(self) -> D8 {
+        D8(lanes(|i| self.0[i].trunc()))
+    }
+
+    /// The lanes' bit patterns.
+    #[inline(always)]
+    pub fn to_bits(self) -> [u64; LANES] {
+        lanes(|i| self.0[i].to_bits())
+    }
+
+    /// `a` where `m` is set, `b` elsewhere (bit for bit).
+    #[inline(always)]
+    pub fn select(m: M8, a: D8, b: D8) -> D8 {
+        let (a, b) = (a.to_bits(), b.to_bits());
+        // Each 32-bit mask sign-extended to 64 bits.
+        let m: [u64; LANES] = lanes(|i| m.0[i] as i32 as i64 as u64);
+        D8(lanes(|i| f64::from_bits((a[i] & m[i]) | (b[i] & !m[i]))))
+    }
+
+    /// `self < o` per lane.
+    #[inline(always)]
+    pub fn lt(self, o: D8) -> M8 {
+        M8::from_fn(|i| self.0[i] < o.0[i])
+    }
+
+    /// `self > o` per lane.
+    #[inline(always)]
+    pub fn gt(self, o: D8) -> M8 {
+        M8::from_fn(|i| self.0[i] > o.0[i])
+    }
 }
 
 impl M8 {
@@ -336,6 +369,7 @@ lane_ops!(F8, Sub, sub, -);
 lane_ops!(F8, Mul, mul, *);
 lane_ops!(F8, Div, div, /);
 lane_ops!(D8, Add, add, +);
+lane_ops!(D8, Sub, sub, -);
 lane_ops!(D8, Mul, mul, *);
 lane_ops!(D8, Div, div, /);
 lane_ops!(M8, BitAnd, bitand, &);

@@ -43,6 +43,7 @@ use crate::color::Rgb;
 use crate::geometry::float::gamma;
 use crate::geometry::spawn::offset_ray_origin;
 use crate::geometry::{Frame, Ray, intersect_triangle};
+use crate::lanes::{F8, LANES};
 use crate::sampling::{AliasTable, sample_cosine_hemisphere, sample_uniform_triangle};
 
 /// How [`AreaLight::sample_li`] picks a point on the emitter.
@@ -101,15 +102,37 @@ pub struct AreaLight {
     geom_id: u32,
 }
 
-/// [`AreaLight::lane_draw`]'s answer.
+/// [`AreaLight::lane_draw`]'s answer (and, with `T` = [`AreaLanes`],
+/// [`AreaLight::lane_draws`]').
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum AreaLaneDraw {
+pub enum AreaLaneDraw<T = AreaTriangleDraw> {
     /// `sample_li` gives no sample (black radiance, no area).
     Nothing,
     /// Not the area strategy: only `sample_li` itself computes it.
     Scalar,
     /// The triangle is chosen; the rest is [`AreaTriangleDraw`]'s.
-    Ready(AreaTriangleDraw),
+    Ready(T),
+}
+
+/// Eight area-strategy draws of one light after their triangles' picks
+/// ([`AreaLight::lane_draws`]): lane i is the [`AreaTriangleDraw`] of
+/// triangle `triangle[i]` ([`AreaLight::triangle`]) with the first value
+/// of the point's sample remapped to `u0[i]`; the light's own values are
+/// shared.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AreaLanes {
+    /// The triangles' indices.
+    pub triangle: [u32; LANES],
+    /// The remapped first values of the points' samples.
+    pub u0: F8,
+    /// The light's 1/A (0 when not a normal f32).
+    pub inv_area: f32,
+    /// The light's area A.
+    pub area: f64,
+    /// Whether the back emits too.
+    pub two_sided: bool,
+    /// L.
+    pub radiance: Rgb,
 }
 
 /// An area-strategy sample after the triangle's pick: `sample_li` goes on
@@ -357,11 +380,8 @@ impl AreaLight {
     /// the same operations (`integrator::vertex_lanes`).
     #[inline]
     pub fn lane_draw(&self, u: Vec2) -> AreaLaneDraw {
-        if self.sampling != AreaSampling::Area {
-            return AreaLaneDraw::Scalar;
-        }
-        if self.radiance.is_black() {
-            return AreaLaneDraw::Nothing;
+        if let Some(not_ready) = self.lane_draw_refused() {
+            return not_ready;
         }
         let Some(pick) = self.by_area.sample(u.x) else {
             return AreaLaneDraw::Nothing;
@@ -376,6 +396,50 @@ impl AreaLight {
             two_sided: self.two_sided,
             radiance: self.radiance,
         })
+    }
+
+    /// [`AreaLight::lane_draw`] of eight first values `u0` of the points'
+    /// samples at once: the triangles' alias picks eight lanes at a time
+    /// ([`AliasTable::sample_lanes`]), so that lane i gets triangle and
+    /// remapped value `lane_draw` gives for `u0.0[i]`, bit for bit.
+    #[inline(always)]
+    pub fn lane_draws(&self, u0: F8) -> AreaLaneDraw<AreaLanes> {
+        if let Some(not_ready) = self.lane_draw_refused() {
+            return not_ready;
+        }
+        let Some(pick) = self.by_area.sample_lanes(u0) else {
+            return AreaLaneDraw::Nothing;
+        };
+        AreaLaneDraw::Ready(AreaLanes {
+            triangle: pick.index,
+            u0: pick.u_remapped,
+            inv_area: self.inv_area,
+            area: self.area,
+            two_sided: self.two_sided,
+            radiance: self.radiance,
+        })
+    }
+
+    /// Why the draws of [`AreaLight::lane_draw`] and
+    /// [`AreaLight::lane_draws`] are not made, if they are not: another
+    /// strategy than by area, or a black radiance (no sample).
+    #[inline(always)]
+    fn lane_draw_refused<T>(&self) -> Option<AreaLaneDraw<T>> {
+        if self.sampling != AreaSampling::Area {
+            Some(AreaLaneDraw::Scalar)
+        } else if self.radiance.is_black() {
+            Some(AreaLaneDraw::Nothing)
+        } else {
+            None
+        }
+    }
+
+    /// Triangle `k`'s vertices and unit front normal, as
+    /// [`AreaTriangleDraw`] has them.
+    #[inline(always)]
+    pub fn triangle(&self, k: usize) -> (&[Vec3; 3], Vec3) {
+        let t = &self.triangles[k];
+        (&t.v, t.n)
     }
 
     pub(super) fn sample_li(&self, ctx: &LightSampleContext, u: Vec2) -> Option<LightLiSample> {

@@ -81,8 +81,8 @@ mod spherical_triangle;
 mod spot;
 
 pub use area::{
-    AreaLaneDraw, AreaLight, AreaLightParams, AreaSampling, AreaTriangleDraw, area_pdf_f64_as_f32,
-    rectangle_mesh,
+    AreaLaneDraw, AreaLanes, AreaLight, AreaLightParams, AreaSampling, AreaTriangleDraw,
+    area_pdf_f64_as_f32, rectangle_mesh,
 };
 pub use directional::{DirectionalLight, DirectionalLightParams};
 pub use equirect::{direction_to_uv, uv_to_direction};
@@ -93,7 +93,7 @@ pub use image::{ColorEncoding, RgbImage, load_image};
 pub use infinite::{ConstantEnvLight, EnvMapLight, EnvMapLightParams};
 pub use point::{PointLight, PointLightParams};
 pub use projection::{ProjectionLight, ProjectionLightParams, ProjectionSampling};
-pub use selection::{LightSelection, LightSelector, SelectedLight};
+pub use selection::{LightPicks, LightSelection, LightSelector, SelectedLight};
 pub use set::LightSet;
 pub use sphere::{SphereLight, SphereLightParams};
 pub use spherical_triangle::{sample_spherical_triangle, spherical_triangle_solid_angle};

@@ -12,6 +12,7 @@
 //! the selector is built, since their power depends on them.
 
 use super::{Light, LightError};
+use crate::lanes::{F8, LANES};
 use crate::sampling::{AliasTable, ONE_MINUS_EPSILON};
 
 /// Which light-selection strategy a scene uses.
@@ -44,6 +45,25 @@ enum Strategy {
     Single,
     Uniform(usize),
     Power(AliasTable),
+}
+
+/// Eight chosen lights, one per lane ([`LightSelector::pick_lanes`]):
+/// [`SelectedLight`]'s index (a u32: a scene has fewer than 2³² lights)
+/// and probability.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightPicks {
+    /// Indices into the light list.
+    pub index: [u32; LANES],
+    /// Probabilities of those choices.
+    pub pmf: F8,
+}
+
+/// The uniform choice among `n` lights for u: ⌊u·n⌋ (at most n − 1), and
+/// u·n.
+#[inline(always)]
+fn uniform_index(u: f32, n: usize) -> (usize, f64) {
+    let scaled = f64::from(u) * n as f64;
+    ((scaled as usize).min(n - 1), scaled)
 }
 
 /// Picks a light by the scene's [`LightSelection`].
@@ -105,8 +125,7 @@ impl LightSelector {
                 u_remapped: u,
             }),
             Strategy::Uniform(n) => {
-                let scaled = f64::from(u) * *n as f64;
-                let index = (scaled as usize).min(n - 1);
+                let (index, scaled) = uniform_index(u, *n);
                 Some(SelectedLight {
                     index,
                     pmf: 1.0 / *n as f32,
@@ -117,6 +136,31 @@ impl LightSelector {
                 index: s.index,
                 pmf: s.pmf,
                 u_remapped: s.u_remapped,
+            }),
+        }
+    }
+
+    /// [`LightSelector::sample`]'s choice for each lane of `u`: lane i
+    /// gets the index and probability that `sample(u.0[i])` gives, bit for
+    /// bit, the Power strategy's alias picks made eight at a time
+    /// ([`AliasTable::sample_lanes`]). The remapped part of u is not
+    /// computed: the batched path tracer, the caller, draws its point on
+    /// the light from other dimensions. None without lights.
+    #[inline(always)]
+    pub fn pick_lanes(&self, u: F8) -> Option<LightPicks> {
+        match &self.strategy {
+            Strategy::Empty => None,
+            Strategy::Single => Some(LightPicks {
+                index: [0; LANES],
+                pmf: F8::splat(1.0),
+            }),
+            Strategy::Uniform(n) => Some(LightPicks {
+                index: std::array::from_fn(|i| uniform_index(u.0[i], *n).0 as u32),
+                pmf: F8::splat(1.0 / *n as f32),
+            }),
+            Strategy::Power(table) => table.sample_lanes(u).map(|s| LightPicks {
+                index: s.index,
+                pmf: s.pmf,
             }),
         }
     }

@@ -15,6 +15,10 @@
 //! pinned to q = 1 carry only rounding-level error.
 
 use super::{ONE_MINUS_EPSILON, SamplingError, check_table};
+use crate::lanes::{D8, F8, LANES};
+
+/// 2⁵²: a float in [0, 2⁵²) plus it has its integer part in the low bits.
+const TWO_POW_52: f64 = 4_503_599_627_370_496.0;
 
 /// An alias table over n weights.
 #[derive(Clone, Debug, PartialEq)]
@@ -34,6 +38,10 @@ struct AliasBin {
     alias: u32,
     /// This bin's own probability w_i / Σw.
     pmf: f32,
+    /// The alias's probability (a copy of its `pmf`): a sample reads the
+    /// chosen index's probability from the bin it already loaded, not
+    /// with a second, dependent load.
+    alias_pmf: f32,
 }
 
 /// A sample of an [`AliasTable`].
@@ -59,6 +67,7 @@ impl AliasTable {
                 q: 0.0,
                 alias: i as u32,
                 pmf: 0.0,
+                alias_pmf: 0.0,
             })
             .collect();
         if sum <= 0.0 {
@@ -94,6 +103,10 @@ impl AliasTable {
         for (bin, p) in bins.iter_mut().zip(pmf) {
             bin.pmf = p as f32;
         }
+        let pmfs: Vec<f32> = bins.iter().map(|b| b.pmf).collect();
+        for bin in &mut bins {
+            bin.alias_pmf = pmfs[bin.alias as usize];
+        }
         Ok(Self {
             bins,
             len_f64: n as f64,
@@ -128,31 +141,110 @@ impl AliasTable {
         if !self.has_mass {
             return None;
         }
-        let n = self.bins.len();
-        // n ≤ 2³², so the bin fits a u32 (and its conversions to and from
-        // f64 are single instructions, unlike usize's).
-        let scaled = f64::from(u) * self.len_f64;
-        let offset = (scaled as u32).min((n - 1) as u32);
-        let up = (scaled - f64::from(offset)).clamp(0.0, 1.0);
-        let offset = offset as usize;
-        let bin = self.bins[offset];
-        let q = f64::from(bin.q);
-        let (index, u_remapped) = if up < q {
-            (offset, up / q)
-        } else {
-            (bin.alias as usize, (up - q) / (1.0 - q))
-        };
+        let (offset, up) = self.locate(u);
+        let (index, pmf, u_remapped) = keep_or_alias(offset, up, &self.bins[offset as usize]);
         Some(AliasSample {
-            index,
-            pmf: self.bins[index].pmf,
-            u_remapped: (u_remapped as f32).min(ONE_MINUS_EPSILON),
+            index: index as usize,
+            pmf,
+            u_remapped,
         })
     }
+
+    /// [`AliasTable::sample`] of each lane of `u` (None if all weights
+    /// are zero): lane i gets the index, probability and remapped sample
+    /// that `sample(u.0[i])` gives, bit for bit. The same IEEE operations
+    /// on [`crate::lanes`] types, each branch a select, so that each step
+    /// is a few SIMD instructions for the eight lanes and their chains of
+    /// f64 operations (the bin, the division) overlap
+    /// (`integrator::vertex_lanes`); only the bins are loaded lane by
+    /// lane.
+    #[inline(always)]
+    pub fn sample_lanes(&self, u: F8) -> Option<AliasLanes> {
+        if !self.has_mass {
+            return None;
+        }
+        let zero = D8::splat(0.0);
+        let one = D8::splat(1.0);
+        // `locate`: the bin `(scaled as u32).min(last)` is ⌊scaled⌋
+        // clamped to [0, last] (NaN: 0), here clamped first (exact: last
+        // is an integer) and truncated; its bits are those of
+        // 2⁵² + bin, exact below 2⁵², whose low 32 are the bin.
+        let scaled = u.to_f64() * D8::splat(self.len_f64);
+        let last = D8::splat(f64::from((self.bins.len() - 1) as u32));
+        let bin = D8::select(scaled.gt(last), last, scaled);
+        let bin = D8::select(bin.gt(zero), bin, zero).trunc();
+        let bits = (bin + D8::splat(TWO_POW_52)).to_bits();
+        let offset: [u32; LANES] = std::array::from_fn(|i| bits[i] as u32);
+        let up = scaled - bin;
+        let up = D8::select(up.lt(zero), zero, up);
+        let up = D8::select(up.gt(one), one, up);
+        // `keep_or_alias`.
+        let bins: [AliasBin; LANES] = std::array::from_fn(|i| self.bins[offset[i] as usize]);
+        let q = F8(std::array::from_fn(|i| bins[i].q)).to_f64();
+        let keep = up.lt(q);
+        let num = D8::select(keep, up, up - q);
+        let den = D8::select(keep, q, one - q);
+        let remapped = (num / den).to_f32();
+        let below_one = F8::splat(ONE_MINUS_EPSILON);
+        let pmf = F8(std::array::from_fn(|i| bins[i].pmf));
+        let alias_pmf = F8(std::array::from_fn(|i| bins[i].alias_pmf));
+        Some(AliasLanes {
+            index: std::array::from_fn(|i| (offset[i] & keep.0[i]) | (bins[i].alias & !keep.0[i])),
+            pmf: F8::select(keep, pmf, alias_pmf),
+            // `f32::min`: `ONE_MINUS_EPSILON` for NaN too.
+            u_remapped: F8::select(remapped.lt(below_one), remapped, below_one),
+        })
+    }
+
+    /// The bin that u ∈ [0, 1) picks, and u's position `up` ∈ [0, 1] in
+    /// it: the first step of a sample. The bin fits a u32 (n ≤ 2³²), whose
+    /// conversions to and from f64 are single instructions, unlike
+    /// usize's.
+    #[inline(always)]
+    fn locate(&self, u: f32) -> (u32, f64) {
+        let last = (self.bins.len() - 1) as u32;
+        let scaled = f64::from(u) * self.len_f64;
+        let offset = (scaled as u32).min(last);
+        let up = (scaled - f64::from(offset)).clamp(0.0, 1.0);
+        (offset, up)
+    }
+}
+
+/// The second step of a sample: bin `offset` (its `bin`) is kept where
+/// `up` < q, its alias taken otherwise; the index, its probability, and
+/// `up` rescaled to [0, 1) within the part of the bin that chose it
+/// (up/q, or (up − q)/(1 − q)). Selects, then one division: the same IEEE
+/// operations as branching to one of the two divisions.
+#[inline(always)]
+fn keep_or_alias(offset: u32, up: f64, bin: &AliasBin) -> (u32, f32, f32) {
+    let q = f64::from(bin.q);
+    let keep = up < q;
+    let (index, pmf) = if keep {
+        (offset, bin.pmf)
+    } else {
+        (bin.alias, bin.alias_pmf)
+    };
+    let num = if keep { up } else { up - q };
+    let den = if keep { q } else { 1.0 - q };
+    (index, pmf, ((num / den) as f32).min(ONE_MINUS_EPSILON))
+}
+
+/// Eight samples of an [`AliasTable`], one per lane
+/// ([`AliasTable::sample_lanes`]): [`AliasSample`]'s fields.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AliasLanes {
+    /// The chosen indices.
+    pub index: [u32; LANES],
+    /// Their probabilities w_i / Σw.
+    pub pmf: F8,
+    /// The remapped samples in [0, 1).
+    pub u_remapped: F8,
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::float::{next_float_down, next_float_up};
     use crate::sampling::test_support::{CHI2_TEST_COUNT, EXTREME_U, uniform_points};
     use crate::stats::chi2::{ChiSquareTest, Line};
 
@@ -229,6 +321,90 @@ mod tests {
             assert_eq!(s.pmf, t.pmf(s.index));
             assert!((0.0..1.0).contains(&s.u_remapped));
         }
+    }
+
+    /// Eight-lane batches of `us`, the last one padded with 0.
+    fn batches(us: &[f32]) -> impl Iterator<Item = F8> + '_ {
+        us.chunks(LANES)
+            .map(|c| F8(std::array::from_fn(|i| c.get(i).copied().unwrap_or(0.0))))
+    }
+
+    /// The samples the lane form is compared on for table `t`: random
+    /// values, the edges of [0, 1) and beyond (0, −0, the smallest
+    /// subnormal, 1 − ε/2, 1, NaN, ±∞, negatives), and each bin's bounds
+    /// k/n with their neighbouring floats.
+    fn lane_test_samples(t: &AliasTable) -> Vec<f32> {
+        let mut us: Vec<f32> = uniform_points(500, 3).into_iter().map(|u| u.x).collect();
+        us.extend([
+            0.0,
+            -0.0,
+            1e-45,
+            ONE_MINUS_EPSILON,
+            1.0,
+            1.5,
+            -0.25,
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+        ]);
+        let n = t.len();
+        for k in 0..=n {
+            let b = k as f32 / n as f32;
+            us.extend([b, next_float_up(b), next_float_down(b)]);
+        }
+        us
+    }
+
+    /// `sample_lanes` gives every lane what `sample` gives, bit for bit:
+    /// tables with zero weights, one entry, equal and uneven weights.
+    #[test]
+    fn lanes_are_the_scalar_samples_bit_for_bit() {
+        let uneven: Vec<f32> = (0..100).map(|i| ((i * 37) % 11) as f32).collect();
+        let tables: [&[f32]; 5] = [
+            &WEIGHTS,
+            &[5.0],
+            &[1.0; 8],
+            &[0.0, 2.0, 0.0, 1e-30, 3.0],
+            &uneven,
+        ];
+        for weights in tables {
+            let t = AliasTable::new(weights).unwrap();
+            let us = lane_test_samples(&t);
+            for u in batches(&us) {
+                let lanes = t.sample_lanes(u).unwrap();
+                for i in 0..LANES {
+                    let s = t.sample(u.0[i]).unwrap();
+                    let what = format!("weights {weights:?}, u {:e}", u.0[i]);
+                    assert_eq!(lanes.index[i] as usize, s.index, "{what}");
+                    assert_eq!(lanes.pmf.0[i].to_bits(), s.pmf.to_bits(), "{what}");
+                    assert_eq!(
+                        lanes.u_remapped.0[i].to_bits(),
+                        s.u_remapped.to_bits(),
+                        "{what}"
+                    );
+                }
+            }
+        }
+        let nothing = AliasTable::new(&[0.0; 3]).unwrap();
+        assert_eq!(nothing.sample_lanes(F8::splat(0.5)), None);
+    }
+
+    /// The comparison above tells samples apart: against the scalar
+    /// samples of the next float up, the lanes differ (in the remapped
+    /// value, mostly).
+    #[test]
+    fn lanes_comparison_negative_control() {
+        let t = AliasTable::new(&WEIGHTS).unwrap();
+        let us = lane_test_samples(&t);
+        let mut differ = 0;
+        for u in batches(&us) {
+            let lanes = t.sample_lanes(u).unwrap();
+            for i in 0..LANES {
+                let s = t.sample(next_float_up(u.0[i])).unwrap();
+                differ += usize::from(lanes.u_remapped.0[i].to_bits() != s.u_remapped.to_bits());
+            }
+        }
+        assert!(differ > us.len() / 2, "{differ} of {}", us.len());
     }
 
     /// One chi-square cell per entry: index i is reported as the point

@@ -29,7 +29,7 @@ mod rejection;
 mod sphere;
 mod triangle;
 
-pub use alias::{AliasSample, AliasTable};
+pub use alias::{AliasLanes, AliasSample, AliasTable};
 pub use cone::{Cone, ConeSample, invert_uniform_cone, sample_uniform_cone, uniform_cone_pdf};
 pub(crate) use disk::sin_cos_quarter_turn;
 pub use disk::{

@@ -24,6 +24,7 @@
 
 use super::{Chunk, LaneExtra, LightDone, ScatterDone};
 use crate::integrator::estimate::MisWeights;
+use crate::light::LightSet;
 
 /// Proof that this CPU has AVX2. Only [`Avx2::detect`] makes one.
 #[derive(Clone, Copy, Debug)]
@@ -67,6 +68,21 @@ impl Avx2 {
         super::finish_scatter(c, extra)
     }
 
+    /// [`super::draw::draw_triangles`], built for AVX2.
+    #[inline]
+    pub(super) fn draw_triangles(
+        self,
+        chunks: &mut [Chunk],
+        extra: &mut [LaneExtra],
+        lights: &LightSet,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as in `finish_light`.
+        return unsafe { draw_triangles_avx2(chunks, extra, lights) };
+        #[cfg(not(target_arch = "x86_64"))]
+        super::draw::draw_triangles(chunks, extra, lights)
+    }
+
     /// [`super::prepare_receiver`], built for AVX2.
     #[inline]
     pub(super) fn prepare_receiver(self, c: &mut Chunk) {
@@ -88,6 +104,12 @@ unsafe fn finish_light_avx2(c: &Chunk, extra: &[LaneExtra], mis: &MisWeights) ->
 #[target_feature(enable = "avx2")]
 unsafe fn finish_scatter_avx2(c: &Chunk, extra: &[LaneExtra]) -> ScatterDone {
     super::finish_scatter(c, extra)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn draw_triangles_avx2(chunks: &mut [Chunk], extra: &mut [LaneExtra], lights: &LightSet) {
+    super::draw::draw_triangles(chunks, extra, lights);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -166,6 +188,8 @@ mod tests {
             su0: v.u8(),
             su1: v.u8(),
             lit: v.m8(),
+            pending: M8::default(),
+            pick: F8::default(),
             v0: v.v8(),
             v1: v.v8(),
             v2: v.v8(),

@@ -26,15 +26,17 @@
 //! receiver pass ([`VertexLanes::prepare_receivers`]) fills the slots of
 //! hits on flat Lambert surfaces ([`flat`]) itself, eight lanes at a time,
 //! with what `Scene::interaction`, `Scene::bsdf` and [`VertexLanes::push`]
-//! would give them; the loop then only draws and picks for them
+//! would give them; the loop then only makes their draws
 //! (`PathState::shade_flat`, [`VertexLanes::queue_flat`]), and their
-//! triangle draws come after it, in one loop
-//! ([`VertexLanes::draw_triangles`]). Callgrind, Cornell
+//! light and triangle picks come after it, eight lanes at a time
+//! ([`VertexLanes::draw_triangles`], [`draw`]: 7,254 → 7,042
+//! instructions a sample against picks made one at a time). Callgrind, Cornell
 //! box, independent sampler, `--spp 4` − `--spp 2`: 8,522 → 7,219
 //! instructions a sample (−15.3%), 1.11× faster on one thread
 //! (`docs/benchmarks.md`, "The receiver pass").
 
 mod avx2;
+mod draw;
 mod flat;
 
 use std::f32::consts::FRAC_PI_4;
@@ -54,7 +56,7 @@ use crate::geometry::float::gamma;
 use crate::geometry::spawn::{SHADOW_EPSILON, offset_ray_origin};
 use crate::lanes::{D8, F8, LANES, M8, V8};
 use crate::light::{
-    AreaLaneDraw, AreaTriangleDraw, Light, LightSampleContext, area_pdf_f64_as_f32,
+    AreaLaneDraw, AreaTriangleDraw, Light, LightSampleContext, LightSet, area_pdf_f64_as_f32,
 };
 use crate::render::Strategy;
 use crate::sampling::sin_cos_quarter_turn;
@@ -131,6 +133,11 @@ struct Chunk {
     su1: F8,
     /// Lanes whose light sample is queued too.
     lit: M8,
+    /// Flat vertices whose light sample is drawn but not picked yet
+    /// ([`VertexLanes::queue_flat`]), and their light pick's draw (their
+    /// point's 2D draw waits in `u0`, `u1`).
+    pending: M8,
+    pick: F8,
     /// The light's triangle, its front normal, and the point's 2D sample.
     v0: V8,
     v1: V8,
@@ -189,20 +196,6 @@ pub(super) struct VertexLanes {
     slots: usize,
     /// Slots queued.
     queued: usize,
-    /// Light samples of queued flat vertices whose triangle is not drawn
-    /// yet ([`VertexLanes::queue_flat`]).
-    picks: Vec<Pick>,
-}
-
-/// A flat vertex's light sample before its triangle draw: its slot, the
-/// chosen light (an area light sampled by area) and its probability, and
-/// the point's 2D draw.
-#[derive(Clone, Copy, Debug)]
-struct Pick {
-    slot: u32,
-    light: u32,
-    pmf: f32,
-    u: Vec2,
 }
 
 /// A flat Lambert vertex the receiver pass prepared
@@ -250,13 +243,13 @@ impl VertexLanes {
             c.queued = M8::default();
             c.flat = M8::default();
             c.lit = M8::default();
+            c.pending = M8::default();
         }
         if self.extra.len() < slots {
             self.extra.resize(slots, LaneExtra { lane: 0, area: 0.0 });
         }
         self.slots = slots;
         self.queued = 0;
-        self.picks.clear();
     }
 
     /// Whether nothing is queued.
@@ -352,9 +345,10 @@ impl VertexLanes {
     }
 
     /// [`VertexLanes::queue`] for a flat vertex, with its light draw
-    /// `light`: the light is picked now (as `route` picks it), its
-    /// triangle and point later, for every flat vertex in one loop
-    /// ([`VertexLanes::draw_triangles`]).
+    /// `light`: kept in its lane for [`VertexLanes::draw_triangles`],
+    /// which picks the light and its triangle as `route` does, for every
+    /// flat vertex of the round after the scalar loop (none in a scene
+    /// without lights).
     #[inline]
     pub(super) fn queue_flat(
         &mut self,
@@ -365,40 +359,28 @@ impl VertexLanes {
         light: LightDraw,
     ) {
         self.queue(slot, lane, u, None);
-        if let Some((chosen, _)) = scene.lights.sample(light.pick) {
-            self.picks.push(Pick {
-                slot: slot as u32,
-                light: chosen.index as u32,
-                pmf: chosen.pmf,
-                u: light.point,
-            });
+        if scene.lights.is_empty() {
+            return;
         }
+        let (c, i) = (&mut self.chunks[slot / LANES], slot % LANES);
+        c.pending.set(i, true);
+        c.pick.0[i] = light.pick;
+        c.u0.0[i] = light.point.x;
+        c.u1.0[i] = light.point.y;
     }
 
-    /// The triangle draws of the light samples [`VertexLanes::queue_flat`]
-    /// left, as `route` makes them (`AreaLight::lane_draw`). One
-    /// tight loop over them all rather than one draw inside each vertex's
-    /// scalar work: the alias pick is a chain of dependent f64 operations
-    /// (the bin, its division), and here the chains of successive picks
-    /// overlap (`perf annotate`: the chain's instructions held ~13% of the
-    /// batched loop's samples when it ran inside it).
+    /// The light and triangle picks of the flat vertices
+    /// [`VertexLanes::queue_flat`] left, as `route` makes them
+    /// (`LightSet::sample`, `AreaLight::lane_draw`), eight lanes at a time
+    /// ([`draw`]). Out of the scalar loop, in one loop of their own: the
+    /// alias picks are chains of dependent f64 operations (the bin, its
+    /// division), which here overlap, eight in a few SIMD instructions.
     pub(super) fn draw_triangles(&mut self, scene: &Scene) {
-        let lights = scene.lights.lights();
-        for pick in &self.picks {
-            let Some(Light::Area(area)) = lights.get(pick.light as usize) else {
-                unreachable!("flat vertices are enabled only with area lights sampled by area");
-            };
-            match area.lane_draw(pick.u) {
-                AreaLaneDraw::Ready(draw) => {
-                    let slot = pick.slot as usize;
-                    self.chunks[slot / LANES].set_light(slot % LANES, pick.pmf, &draw);
-                    self.extra[slot].area = draw.area;
-                }
-                AreaLaneDraw::Nothing => {}
-                AreaLaneDraw::Scalar => {
-                    unreachable!("flat vertices are enabled only with area lights sampled by area")
-                }
-            }
+        let chunks = &mut self.chunks[..self.slots.div_ceil(LANES)];
+        let extra = &mut self.extra[..self.slots];
+        match Avx2::detect() {
+            Some(avx2) => avx2.draw_triangles(chunks, extra, &scene.lights),
+            None => draw_triangles_baseline(chunks, extra, &scene.lights),
         }
     }
 
@@ -488,6 +470,12 @@ impl VertexLanes {
 #[inline(never)]
 fn finish_light_baseline(c: &Chunk, extra: &[LaneExtra], mis: &MisWeights) -> LightDone {
     finish_light(c, extra, mis)
+}
+
+/// [`draw::draw_triangles`] for the crate's baseline instruction set.
+#[inline(never)]
+fn draw_triangles_baseline(chunks: &mut [Chunk], extra: &mut [LaneExtra], lights: &LightSet) {
+    draw::draw_triangles(chunks, extra, lights);
 }
 
 /// [`prepare_receiver`] for the crate's baseline instruction set.
