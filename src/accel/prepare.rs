@@ -147,14 +147,9 @@ impl PreparedMesh {
         &self.faces[i]
     }
 
-    /// The three vertices of kept face `i`.
+    /// The three vertices of kept face `i` (its [`Face`]'s copy).
     pub fn vertices(&self, i: usize) -> [Vec3; 3] {
-        let [a, b, c] = self.triangle_storage[i];
-        [
-            self.positions[a as usize].into(),
-            self.positions[b as usize].into(),
-            self.positions[c as usize].into(),
-        ]
+        self.faces[i].v.map(Vec3::from)
     }
 }
 

@@ -206,7 +206,7 @@ fn run(b: &mut Buffers, batch: &mut CameraBatch, cx: &mut BatchContext<'_>) {
             let mut tcx = cx.sample(&mut samplers[i], pixels[i]);
             let pending = if let Some(vertex) = queued.receiver(k) {
                 paths[i].shade_flat(&vertex, &mut tcx, &params, |light, u| {
-                    queued.queue_flat(scene, k, lane, u, light);
+                    queued.queue_flat(k, lane, u, light);
                 })
             } else {
                 let (ray, hit) = (&rays[k], &hits[k]);

@@ -347,21 +347,11 @@ impl VertexLanes {
     /// [`VertexLanes::queue`] for a flat vertex, with its light draw
     /// `light`: kept in its lane for [`VertexLanes::draw_triangles`],
     /// which picks the light and its triangle as `route` does, for every
-    /// flat vertex of the round after the scalar loop (none in a scene
-    /// without lights).
+    /// flat vertex of the round after the scalar loop (which picks none
+    /// in a scene without lights).
     #[inline]
-    pub(super) fn queue_flat(
-        &mut self,
-        scene: &Scene,
-        slot: usize,
-        lane: u32,
-        u: Vec2,
-        light: LightDraw,
-    ) {
+    pub(super) fn queue_flat(&mut self, slot: usize, lane: u32, u: Vec2, light: LightDraw) {
         self.queue(slot, lane, u, None);
-        if scene.lights.is_empty() {
-            return;
-        }
         let (c, i) = (&mut self.chunks[slot / LANES], slot % LANES);
         c.pending.set(i, true);
         c.pick.0[i] = light.pick;
