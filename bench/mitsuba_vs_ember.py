@@ -64,6 +64,9 @@ def parse_args():
     p.add_argument("--repeat", type=int, default=1, help="renders per (renderer, spp); the fastest counts")
     p.add_argument("--ember-set", action="append", default=[],
                    help="extra ember setting key=value (repeatable), e.g. integrator=path")
+    p.add_argument("--ember-also", action="append", default=[],
+                   help="render ember once more per spp level with this extra setting (repeatable), "
+                        "in the same run, e.g. adaptive=on")
     p.add_argument("--skip-ember", action="store_true")
     p.add_argument("--target-rmse", type=float, default=0.0118,
                    help="an extra RMSE to compare times at (default: the Cycles figure of issue 8)")
@@ -127,7 +130,7 @@ def mitsuba_runs(variant, xml, reference, spp_levels, threads, repeat):
     return rows
 
 
-def ember_runs(ember, scene, reference, spp_levels, threads, repeat, extra):
+def ember_runs(ember, scene, reference, spp_levels, threads, repeat, extra, name="ember"):
     rows = []
     settings = ["sampler=independent", "max_depth=8", "rr_depth=5", "rr=on", "filter=box"] + extra
     with tempfile.TemporaryDirectory() as tmp:
@@ -147,9 +150,9 @@ def ember_runs(ember, scene, reference, spp_levels, threads, repeat, extra):
                 wall = float(re.search(r"([0-9.]+) s wall", done.stderr).group(1))
                 build = re.search(r"built in ([0-9.]+) ms", done.stderr)
                 build = float(build.group(1)) / 1e3 if build else None
-                best = faster(best, measurement("ember", spp, r, total - wall, build, wall,
+                best = faster(best, measurement(name, spp, r, total - wall, build, wall,
                                                 read_rgb(out), reference))
-            print(f"  {'ember':22s} {spp:5d} spp: render {best['render_s']:7.3f} s "
+            print(f"  {name:22s} {spp:5d} spp: render {best['render_s']:7.3f} s "
                   f"(load+build {best['load_s']:.3f} s), RMSE {best['rmse']:.5f}", flush=True)
             rows.append(best)
     return rows
@@ -204,6 +207,10 @@ def main():
     if not args.skip_ember:
         results["ember"] = ember_runs(args.ember, args.scene, reference, spp_levels, args.threads,
                                       args.repeat, args.ember_set)
+        for extra in args.ember_also:
+            name = f"ember {extra}"
+            results[name] = ember_runs(args.ember, args.scene, reference, spp_levels, args.threads,
+                                       args.repeat, args.ember_set + [extra], name)
     fits = {name: fit(rows) for name, rows in results.items()}
     print("\nfits RMSE = C * time^slope:")
     for name, f in fits.items():
@@ -224,19 +231,20 @@ def main():
             print(f"  RMSE {target:.5f}: {name:22s} {t_fit:8.3f} s (fit), "
                   f"{t_interp:8.3f} s (interpolated)")
     comparisons = []
-    if "ember" in fits and len(fits) > 1:
+    embers = [name for name in fits if name.startswith("ember")]
+    others = [name for name in fits if not name.startswith("ember")]
+    if embers and others:
         print("\ntime to reach the same RMSE (from the fits), ember / other:")
         for target in targets:
-            t_ember = time_to(fits["ember"], target)
-            for name, f in fits.items():
-                if name == "ember":
-                    continue
-                t_other = time_to(f, target)
-                ratio = t_ember / t_other
-                comparisons.append({"rmse": target, "other": name, "ember_s": t_ember,
-                                    "other_s": t_other, "ratio": ratio})
-                print(f"  RMSE {target:.5f}: ember {t_ember:8.3f} s, {name} {t_other:8.3f} s, "
-                      f"ratio {ratio:.3f}")
+            for ember_name in embers:
+                t_ember = time_to(fits[ember_name], target)
+                for name in others:
+                    t_other = time_to(fits[name], target)
+                    ratio = t_ember / t_other
+                    comparisons.append({"rmse": target, "ember": ember_name, "other": name,
+                                        "ember_s": t_ember, "other_s": t_other, "ratio": ratio})
+                    print(f"  RMSE {target:.5f}: {ember_name} {t_ember:8.3f} s, {name} "
+                          f"{t_other:8.3f} s, ratio {ratio:.3f}")
     if args.json:
         args.json.write_text(json.dumps({"threads": args.threads, "spp": spp_levels,
                                          "ember_settings": args.ember_set, "results": results,

@@ -173,3 +173,42 @@ fn renders_a_bare_obj_and_says_what_it_chose() {
         "default output name"
     );
 }
+
+#[test]
+fn adaptive_flag_reports_its_counts_and_refuses_a_time_limit() {
+    let d = dir("adaptive");
+    let exr = d.join("cornell-adaptive.exr");
+    let out = ember()
+        .args(["render", "--no-png", "--adaptive", "--spp", "8"])
+        .args(["--resolution", "32x32", "--threads", "2", "-o"])
+        .arg(&exr)
+        .arg(cornell())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("adaptive: a pilot of 2 spp"), "{stderr}");
+    assert!(read_exr(&exr).is_ok());
+
+    let out = ember()
+        .args([
+            "render",
+            "--quiet",
+            "--no-png",
+            "--adaptive",
+            "--time-limit",
+            "1",
+        ])
+        .args(["-o"])
+        .arg(&exr)
+        .arg(cornell())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("setting \"adaptive\"") && stderr.contains("time_limit"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}

@@ -54,6 +54,10 @@ pub struct RenderArgs {
     /// Sampler: independent, stratified, lhs, qmc, halton, qmc-passes.
     #[arg(long)]
     pub sampler: Option<String>,
+    /// Adaptive sampling: a uniform pilot, then the rest of the spp where
+    /// the neighbours are noisy (unbiased; `adaptive=on`, docs/scene-format.md).
+    #[arg(long)]
+    pub adaptive: bool,
     /// Write the PNG preview here (default: beside the EXR).
     #[arg(long, conflicts_with = "no_png")]
     pub png: Option<PathBuf>,
@@ -119,6 +123,7 @@ pub fn execute(args: RenderArgs) -> Result<i32, Error> {
         ("resolution", args.resolution),
         ("integrator", args.integrator),
         ("sampler", args.sampler),
+        ("adaptive", args.adaptive.then(|| "on".to_string())),
     ]
     .into_iter()
     .filter_map(|(k, v)| v.map(|v| (k.to_string(), v)))

@@ -177,6 +177,20 @@ pub struct Aovs {
 struct PixelStats {
     mean: [f64; 3],
     m2: [f64; 3],
+    /// Σ nₖ over the passes that gave this pixel samples: the Welford
+    /// weight (the same for every pixel unless passes are adaptive).
+    weight: f64,
+    /// Passes that gave this pixel samples (K).
+    passes: u32,
+}
+
+/// How many samples each pixel of a pass took.
+#[derive(Clone, Copy, Debug)]
+enum PassCounts<'a> {
+    /// The same number everywhere (the pass's spp).
+    Uniform(u32),
+    /// Per window pixel, row-major.
+    PerPixel(&'a [u32]),
 }
 
 /// The film: what passes have accumulated.
@@ -191,8 +205,8 @@ pub struct Film {
     aovs: Option<Vec<AovSum>>,
     passes: u32,
     samples_per_pixel: u64,
-    /// Σ nₖ over passes (pass sizes, at least 1 each): the Welford weight.
-    weight: f64,
+    /// Camera samples taken over the window in all passes.
+    samples: u64,
     rejected: u64,
 }
 
@@ -256,7 +270,7 @@ impl Film {
             aovs: aovs.any().then(|| vec![AovSum::default(); window.area()]),
             passes: 0,
             samples_per_pixel: 0,
-            weight: 0.0,
+            samples: 0,
             rejected: 0,
         }
     }
@@ -336,43 +350,86 @@ impl Film {
     /// `splat_scale` = (image pixels) / (light paths in the pass), which is
     /// `1 / samples_per_pixel` when the whole image is rendered.
     pub fn add_pass(&mut self, pass: &PassBuffer, samples_per_pixel: u32, splat_scale: f64) {
+        self.add_pass_counts(pass, PassCounts::Uniform(samples_per_pixel), splat_scale);
+        self.samples_per_pixel += u64::from(samples_per_pixel);
+    }
+
+    /// Adds a pass whose pixels took different numbers of samples
+    /// (adaptive sampling, [`crate::render::adaptive`]): `counts` per
+    /// window pixel, row-major. A pixel's pass value is then the mean of
+    /// its own samples (only the unit box filter keeps samples in their
+    /// pixel, which the renderer requires); a pixel without samples in the
+    /// pass keeps its value and variance.
+    /// [`Film::samples_per_pixel`] is then the window's mean, rounded.
+    pub fn add_pass_per_pixel(&mut self, pass: &PassBuffer, counts: &[u32]) {
+        assert!(
+            self.filter.is_unit_box(),
+            "per-pixel sample counts need the unit box filter"
+        );
+        self.add_pass_counts(pass, PassCounts::PerPixel(counts), 0.0);
+        let area = self.pixels.len().max(1) as f64;
+        self.samples_per_pixel = (self.samples as f64 / area).round() as u64;
+    }
+
+    fn add_pass_counts(&mut self, pass: &PassBuffer, counts: PassCounts<'_>, splat_scale: f64) {
         self.passes += 1;
-        let n = f64::from(samples_per_pixel.max(1));
-        // Weighted Welford: this pass's weight n over the total weight.
-        self.weight += n;
-        let weight = n / self.weight;
         let estimator = self.estimator;
-        let add = |px: &mut PixelStats, count: &mut u64, s: &WeightedSum, splat: [f64; 3]| {
-            *count += u64::from(s.count);
-            let denom = match estimator {
-                Estimator::Weighted => s.f,
-                Estimator::Unbiased => n,
+        let add =
+            |px: &mut PixelStats, count: &mut u64, s: &WeightedSum, splat: [f64; 3], spp: u32| {
+                *count += u64::from(s.count);
+                if spp == 0 {
+                    return;
+                }
+                let n = f64::from(spp);
+                // Weighted Welford: this pass's weight n over the total weight.
+                px.weight += n;
+                px.passes += 1;
+                let weight = n / px.weight;
+                let denom = match estimator {
+                    Estimator::Weighted => s.f,
+                    Estimator::Unbiased => n,
+                };
+                // One division per pixel, not per channel.
+                let inv_denom = if denom.abs() > 1e-300 {
+                    1.0 / denom
+                } else {
+                    0.0
+                };
+                for (c, splat_c) in splat.into_iter().enumerate() {
+                    let v = s.fl[c] * inv_denom + splat_scale * splat_c;
+                    // Welford over pass values, weighted by pass size.
+                    let delta = v - px.mean[c];
+                    px.mean[c] += delta * weight;
+                    px.m2[c] += n * delta * (v - px.mean[c]);
+                }
             };
-            // One division per pixel, not per channel.
-            let inv_denom = if denom.abs() > 1e-300 {
-                1.0 / denom
-            } else {
-                0.0
-            };
-            for (c, splat_c) in splat.into_iter().enumerate() {
-                let v = s.fl[c] * inv_denom + splat_scale * splat_c;
-                // Welford over pass values, weighted by pass size.
-                let delta = v - px.mean[c];
-                px.mean[c] += delta * weight;
-                px.m2[c] += n * delta * (v - px.mean[c]);
-            }
-        };
         assert_eq!(pass.sums.len(), self.pixels.len(), "a pass of this film");
+        let area = self.pixels.len();
         let pixels = self.pixels.iter_mut().zip(&mut self.counts).zip(&pass.sums);
-        if pass.splats.is_empty() {
-            // No splat buffer: the pass has no splats (camera integrators);
-            // each pixel's splat sums are zero.
-            for ((px, count), s) in pixels {
-                add(px, count, s, [0.0; 3]);
+        match counts {
+            PassCounts::Uniform(spp) => {
+                self.samples += u64::from(spp) * area as u64;
+                // Every pixel's weight counts at least 1 per pass.
+                let spp = spp.max(1);
+                if pass.splats.is_empty() {
+                    // No splat buffer: the pass has no splats (camera
+                    // integrators); each pixel's splat sums are zero.
+                    for ((px, count), s) in pixels {
+                        add(px, count, s, [0.0; 3], spp);
+                    }
+                } else {
+                    for (((px, count), s), splat) in pixels.zip(&pass.splats) {
+                        add(px, count, s, *splat, spp);
+                    }
+                }
             }
-        } else {
-            for (((px, count), s), splat) in pixels.zip(&pass.splats) {
-                add(px, count, s, *splat);
+            PassCounts::PerPixel(counts) => {
+                assert_eq!(counts.len(), area, "a count per pixel");
+                assert!(pass.splats.is_empty(), "no splats in adaptive passes");
+                self.samples += counts.iter().map(|&c| u64::from(c)).sum::<u64>();
+                for (((px, count), s), &spp) in pixels.zip(counts) {
+                    add(px, count, s, [0.0; 3], spp);
+                }
             }
         }
         if let (Some(dst), Some(src)) = (&mut self.aovs, &pass.aovs) {
@@ -380,8 +437,12 @@ impl Film {
                 d.merge(s);
             }
         }
-        self.samples_per_pixel += u64::from(samples_per_pixel);
         self.rejected += pass.rejected;
+    }
+
+    /// Camera samples taken over the window so far (all passes).
+    pub fn samples(&self) -> u64 {
+        self.samples
     }
 
     /// Passes added so far (K).
@@ -402,8 +463,6 @@ impl Film {
 
     /// The image, its per-pixel variance and the AOVs.
     pub fn image(&self) -> FilmImage {
-        let k = f64::from(self.passes);
-        let total_weight = self.weight.max(1.0);
         let rgb = self
             .pixels
             .iter()
@@ -413,6 +472,10 @@ impl Film {
             self.pixels
                 .iter()
                 .map(|p| {
+                    // K − 1 ≥ 1: every pixel of a film with two passes has
+                    // two (adaptive passes follow a pilot of at least two).
+                    let k = f64::from(p.passes.max(2));
+                    let total_weight = p.weight.max(1.0);
                     let v = |c: usize| (p.m2[c] / (k - 1.0) / total_weight) as f32;
                     Rgb::new(v(0), v(1), v(2))
                 })

@@ -133,6 +133,12 @@ impl RenderOutcome {
             self.build_time.as_secs_f64() * 1e3,
             s.rejected
         );
+        if let Some(a) = &s.adaptive {
+            text += &format!(
+                "\n  adaptive: a pilot of {} spp, then {}–{} spp per pixel",
+                a.pilot_spp, a.min_spp, a.max_spp
+            );
+        }
         if s.discarded_samples > 0 {
             text += &format!(
                 "\n  a pass cut at the stop was discarded ({} samples traced, not in the image)",
@@ -235,6 +241,15 @@ pub fn run_job(job: &RenderJob, notify: &mut dyn FnMut(&str)) -> Result<RenderOu
         ("render_time_s", format!("{:.6}", stats.wall.as_secs_f64())),
         ("rejected_samples", film.rejected().to_string()),
         ("discarded_samples", stats.discarded_samples.to_string()),
+        (
+            "adaptive",
+            stats.adaptive.map_or("off".into(), |a| {
+                format!(
+                    "pilot {} spp, {}-{} spp per pixel",
+                    a.pilot_spp, a.min_spp, a.max_spp
+                )
+            }),
+        ),
         (
             "resolution",
             format!("{}x{}", settings.resolution.0, settings.resolution.1),

@@ -15,6 +15,7 @@
 //! cut pass would make which pixels got the extra samples depend on how
 //! long their paths took).
 
+pub mod adaptive;
 mod job;
 mod progress;
 pub mod schedule;
@@ -43,6 +44,7 @@ use crate::integrator::{
 };
 use crate::sampler::Sampler;
 use crate::scene::Scene;
+use adaptive::{AdaptivePlan, PixelSamples};
 use schedule::{PlannedPass, Schedule};
 
 /// Tile edge in pixels.
@@ -91,6 +93,19 @@ pub struct RenderStats {
     pub stop: StopReason,
     /// Worker threads used.
     pub threads: usize,
+    /// What adaptive sampling did, when on.
+    pub adaptive: Option<AdaptiveStats>,
+}
+
+/// What adaptive sampling did ([`adaptive`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AdaptiveStats {
+    /// Samples per pixel of the uniform pilot.
+    pub pilot_spp: u64,
+    /// The fewest samples a pixel took in all.
+    pub min_spp: u64,
+    /// The most samples a pixel took in all.
+    pub max_spp: u64,
 }
 
 /// Options of the loop that are not render settings.
@@ -185,8 +200,10 @@ impl TileSamples<'_> {
         for y in tile.y0..tile.y1 {
             for x in tile.x0..tile.x1 {
                 let pixel = pixel_id(x, y);
-                for j in 0..self.plan.spp {
-                    let (raster, ray) = self.camera_sample(&mut sampler, x, y, j);
+                let samples = self.pixel_samples(x, y);
+                for j in 0..samples.count {
+                    let index = samples.first + u64::from(j);
+                    let (raster, ray) = self.camera_sample(&mut sampler, x, y, index);
                     let sample = self
                         .integrator
                         .li(&ray, &mut cx.sample(&mut sampler, pixel));
@@ -218,15 +235,21 @@ impl TileSamples<'_> {
     ) {
         let mut sampler = self.plan.sampler.clone();
         let tile = self.tile;
-        let lanes = (tile.area() * self.plan.spp as usize).clamp(1, max_lanes);
+        let tile_samples = match &self.plan.pixels {
+            Some(p) => p.tile_total(&tile) as usize,
+            None => tile.area() * self.plan.spp as usize,
+        };
+        let lanes = tile_samples.clamp(1, max_lanes);
         // Empty unless a panic cut the last tile short.
         batch.clear();
         rasters.clear();
         for y in tile.y0..tile.y1 {
             for x in tile.x0..tile.x1 {
                 let pixel = pixel_id(x, y);
-                for j in 0..self.plan.spp {
-                    let (raster, ray) = self.camera_sample(&mut sampler, x, y, j);
+                let samples = self.pixel_samples(x, y);
+                for j in 0..samples.count {
+                    let index = samples.first + u64::from(j);
+                    let (raster, ray) = self.camera_sample(&mut sampler, x, y, index);
                     batch.push(ray, pixel, &sampler);
                     rasters.push(raster);
                     if batch.len() == lanes {
@@ -253,8 +276,22 @@ impl TileSamples<'_> {
         rasters.clear();
     }
 
-    /// The film position and camera ray of sample `j` of pixel `(x, y)`,
-    /// the sampler left at the integrator's first dimension.
+    /// Pixel `(x, y)`'s samples in this pass: the pass's `spp` from its
+    /// first index, or the adaptive pass's own.
+    #[inline(always)]
+    fn pixel_samples(&self, x: i64, y: i64) -> PixelSamples {
+        match &self.plan.pixels {
+            Some(p) => p.get(x, y),
+            None => PixelSamples {
+                first: self.plan.first_index,
+                count: self.plan.spp,
+            },
+        }
+    }
+
+    /// The film position and camera ray of sample `index` (the sampler's
+    /// numbering) of pixel `(x, y)`, the sampler left at the integrator's
+    /// first dimension.
     ///
     /// A pinhole never reads the lens point, so its two dimensions are
     /// skipped rather than computed: by the sampler's contract the cursor
@@ -262,8 +299,8 @@ impl TileSamples<'_> {
     /// integrator's values are the same (for the point-set samplers it is
     /// one store instead of a scrambled 2D point).
     #[inline(always)]
-    fn camera_sample(&self, sampler: &mut Sampler, x: i64, y: i64, j: u32) -> (Vec2, Ray) {
-        sampler.start_pixel_sample(pixel_id(x, y), self.plan.first_index + u64::from(j));
+    fn camera_sample(&self, sampler: &mut Sampler, x: i64, y: i64, index: u64) -> (Vec2, Ray) {
+        sampler.start_pixel_sample(pixel_id(x, y), index);
         let raster = Vec2::new(x as f32, y as f32) + sampler.pixel_2d();
         let u_lens = if self.pinhole {
             sampler.set_dimension(FIRST_INTEGRATOR_DIMENSION);
@@ -369,6 +406,15 @@ fn render_in_pool(
         }
     };
     let want_aovs = settings.aovs.any();
+    let adaptive_setup = adaptive::setup(
+        settings,
+        schedule.target_spp(),
+        schedule.pass_spp(),
+        film.filter(),
+        integrator.light_paths_per_sample(),
+    )?;
+    let mut adaptive_plan: Option<AdaptivePlan> = None;
+    let mut adaptive_stats = None;
     let progress = Progress::new(
         options.progress,
         schedule.target_spp().map(|t| t * region.area() as u64),
@@ -394,12 +440,19 @@ fn render_in_pool(
     // One pass buffer, cleared per pass (see `PassBuffer::clear`).
     let mut pass_buffer = film.new_pass();
     let stop = loop {
-        let Some(plan) = schedule.next(start.elapsed().as_secs_f64())? else {
+        let Some(mut plan) = schedule.next(start.elapsed().as_secs_f64())? else {
             break if schedule.spp_reached() {
                 StopReason::SamplesReached
             } else {
                 StopReason::TimeLimit
             };
+        };
+        if let Some(a) = &mut adaptive_plan {
+            plan.pixels = Some(Arc::new(a.next_pass()));
+        }
+        let tile_samples = |tile: &PixelRect| match &plan.pixels {
+            Some(p) => p.tile_total(tile),
+            None => tile.area() as u64 * u64::from(plan.spp),
         };
         let pass_start = Instant::now();
         let first = film.passes() == 0;
@@ -410,7 +463,7 @@ fn render_in_pool(
                     return None;
                 }
                 let r = render_tile(tile, &plan, scene, accel, integrator, &film, want_aovs);
-                progress.add_samples(tile.area() as u64 * u64::from(plan.spp));
+                progress.add_samples(tile_samples(&tile));
                 Some(r)
             })
             .collect();
@@ -420,7 +473,7 @@ fn render_in_pool(
                 .iter()
                 .zip(&tiles)
                 .filter(|(r, _)| r.is_some())
-                .map(|(_, t)| t.area() as u64 * u64::from(plan.spp))
+                .map(|(_, t)| tile_samples(t))
                 .sum();
             break if cancelled() {
                 StopReason::Interrupted
@@ -433,8 +486,34 @@ fn render_in_pool(
             rays.add(&r.rays);
             pass_buffer.merge_tile(r.buffer);
         }
-        film.add_pass(&pass_buffer, plan.spp, splat_scale(plan.spp));
+        match &plan.pixels {
+            Some(p) => {
+                let counts: Vec<u32> = p.counts().collect();
+                film.add_pass_per_pixel(&pass_buffer, &counts);
+            }
+            None => film.add_pass(&pass_buffer, plan.spp, splat_scale(plan.spp)),
+        }
         pass_sizes.push(plan.spp);
+        if let Some(setup) = adaptive_setup {
+            if film.passes() == setup.pilot_passes {
+                let pilot_spp = film.samples_per_pixel();
+                let a = AdaptivePlan::new(
+                    &film.image(),
+                    region,
+                    pilot_spp,
+                    setup.mean_spp,
+                    setup.passes - setup.pilot_passes,
+                    settings.seed,
+                );
+                let (min_spp, max_spp) = a.spp_range(pilot_spp);
+                adaptive_stats = Some(AdaptiveStats {
+                    pilot_spp,
+                    min_spp,
+                    max_spp,
+                });
+                adaptive_plan = Some(a);
+            }
+        }
         schedule.record(plan.spp, trace, pass_start.elapsed().as_secs_f64() - trace);
         if schedule.spp_reached() {
             break StopReason::SamplesReached;
@@ -456,6 +535,11 @@ fn render_in_pool(
     };
     progress.finish();
     let spp = film.samples_per_pixel();
+    let samples = if adaptive_stats.is_some() {
+        film.samples()
+    } else {
+        spp * region.area() as u64
+    };
     let stats = RenderStats {
         wall: start.elapsed(),
         passes: film.passes(),
@@ -463,12 +547,13 @@ fn render_in_pool(
         pass_sizes,
         spp,
         estimated_error: estimated,
-        samples: spp * region.area() as u64,
+        samples,
         discarded_samples,
         rays,
         rejected: film.rejected(),
         stop,
         threads: rayon::current_num_threads(),
+        adaptive: adaptive_stats,
     };
     Ok((film, stats))
 }

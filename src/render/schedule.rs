@@ -32,8 +32,11 @@
 //! `0 … nₖ − 1`: different passes are independent replicates, as the
 //! sampler guarantees for different seeds.
 
+use std::sync::Arc;
+
 use crate::Error;
 use crate::render::Settings;
+use crate::render::adaptive::PassPixels;
 use crate::sampler::hash::mix64;
 use crate::sampler::{Sampler, SamplerKind};
 
@@ -53,6 +56,9 @@ pub struct PlannedPass {
     pub sampler: Sampler,
     /// Sample index of the pass's first sample (the sampler's numbering).
     pub first_index: u64,
+    /// Adaptive passes: each pixel's own samples (then `spp` is only the
+    /// schedule's nominal size), set by the render loop.
+    pub pixels: Option<Arc<PassPixels>>,
 }
 
 /// The cost model and decisions of a time-limited render (pure: times are
@@ -223,6 +229,7 @@ impl Schedule {
                 spp: *pass_spp,
                 sampler: sampler.clone(),
                 first_index: self.passes * u64::from(*pass_spp),
+                pixels: None,
             }),
             Mode::Budget(budget) => match budget.next_pass(elapsed, remaining) {
                 Some(spp) => {
@@ -238,6 +245,7 @@ impl Schedule {
                         spp,
                         sampler: Sampler::new(self.kind, spp, seed)?,
                         first_index,
+                        pixels: None,
                     })
                 }
                 None => None,

@@ -98,6 +98,14 @@ pub const SETTING_KEYS: &[(&str, &str)] = &[
         "target_percentile",
         "judge target_error by this percentile (0–100) of per-pixel relative errors instead of the image mean",
     ),
+    (
+        "adaptive",
+        "adaptive sampling on or off: a pilot of uniform passes, then the rest of the spp spread over pixels in proportion to their neighbours' noise; unbiased (needs spp, the box filter, and the independent or qmc sampler; default off)",
+    ),
+    (
+        "adaptive_pilot",
+        "fraction of the spp the adaptive pilot takes, in (0, 1) (default 0.25; at least two passes)",
+    ),
 ];
 
 /// What went wrong setting a key.
@@ -216,6 +224,10 @@ pub struct Settings {
     /// Judge `target_error` by this percentile (in (0, 100]) of the
     /// per-pixel relative errors; `None` = by the image mean.
     pub target_percentile: Option<f64>,
+    /// Adaptive sampling ([`crate::render::adaptive`]).
+    pub adaptive: bool,
+    /// Fraction of the spp the adaptive pilot takes.
+    pub adaptive_pilot: f64,
 }
 
 impl Default for Settings {
@@ -247,6 +259,8 @@ impl Default for Settings {
             light_scale: 1.0,
             target_error: None,
             target_percentile: None,
+            adaptive: false,
+            adaptive_pilot: crate::render::adaptive::DEFAULT_PILOT,
         }
     }
 }
@@ -429,6 +443,14 @@ impl Settings {
                 }
                 self.target_percentile = Some(q);
             }
+            "adaptive" => self.adaptive = on_off(v)?,
+            "adaptive_pilot" => {
+                let f: f64 = parse(v, "a fraction in (0, 1)")?;
+                if !(f > 0.0 && f < 1.0) {
+                    return Err("expected a fraction in (0, 1)".into());
+                }
+                self.adaptive_pilot = f;
+            }
             _ => {
                 let keys: Vec<&str> = SETTING_KEYS.iter().map(|(k, _)| *k).collect();
                 return Err(format!(
@@ -509,6 +531,8 @@ impl Settings {
             "light_scale" => self.light_scale.to_string(),
             "time_limit" => self.time_limit.map_or("none".into(), |t| t.to_string()),
             "target_error" => self.target_error.map_or("none".into(), |e| e.to_string()),
+            "adaptive" => if self.adaptive { "on" } else { "off" }.into(),
+            "adaptive_pilot" => self.adaptive_pilot.to_string(),
             _ => return None,
         })
     }
@@ -565,6 +589,8 @@ mod tests {
             ("light_scale", "1.05"),
             ("target_error", "0.01"),
             ("target_percentile", "90"),
+            ("adaptive", "on"),
+            ("adaptive_pilot", "0.5"),
         ];
         assert_eq!(examples.len(), SETTING_KEYS.len());
         let mut s = Settings::default();
@@ -589,6 +615,8 @@ mod tests {
             ("light_scale", "-1"),
             ("target_error", "0"),
             ("target_percentile", "101"),
+            ("adaptive", "maybe"),
+            ("adaptive_pilot", "1"),
         ] {
             let e = s.set(k, v).unwrap_err().to_string();
             assert!(e.contains(k) && e.contains(v), "{e}");

@@ -1,0 +1,227 @@
+//! Adaptive sampling (`adaptive = on`) on a scene with a closed form: an
+//! emitting rectangle seen straight on, whose image is an axis-aligned
+//! rectangle of the raster, so each pixel's value is the radiance times the
+//! fraction of the pixel it covers. Its edge pixels are where a sample
+//! either sees the light or not — the Cornell box's light edge in
+//! miniature. Checked: the adaptive image is unbiased (within 3σ of the
+//! closed form, with a control that a 5% error is seen), its error at equal
+//! samples is far below the uniform image's, it spends the budget, it is
+//! the same for any thread count, and what it cannot do unbiased is refused
+//! with the key named.
+
+mod render_support;
+
+use glam::Vec2;
+
+use ember::film::FilmImage;
+use ember::render::{LoopOptions, ProgressMode, render};
+use ember::scene::{Scene, Warnings};
+use render_support::{render_file, scratch, write_atomic};
+
+const RADIANCE: [f64; 3] = [3.0, 2.0, 1.0];
+
+const EDGE_SCENE: &str = r#"
+[render]
+resolution = [48, 40]
+spp = 16
+sampler = "independent"
+seed = 11
+
+[camera]
+origin = [0, 0, 5]
+target = [0, 0, 0]
+fov = 30
+
+[[shape]]
+type = "rectangle"
+emission = [3, 2, 1]
+transform = { scale = [1.037, 0.811, 1], translate = [0.093, -0.071, 0] }
+"#;
+
+fn edge_scene() -> std::path::PathBuf {
+    let path = scratch("adaptive-edge.toml");
+    write_atomic(&path, EDGE_SCENE).unwrap();
+    path
+}
+
+/// Each pixel's exact value (per channel): the radiance times its covered
+/// fraction. The camera looks along −z at the plane z = 0, so world x and
+/// y on it are affine in raster x and y; the rectangle's raster edges come
+/// from two rays per axis.
+fn exact(scene: &Scene) -> Vec<[f64; 3]> {
+    let (w, h) = scene.settings.resolution;
+    let on_plane = |raster: Vec2| {
+        let r = scene.camera.generate_ray(raster, Vec2::ZERO);
+        let t = -r.o.z / r.d.z;
+        r.at(t)
+    };
+    let (wf, hf) = (w as f64, h as f64);
+    let (left, right) = (
+        on_plane(Vec2::new(0.0, 20.0)).x as f64,
+        on_plane(Vec2::new(wf as f32, 20.0)).x as f64,
+    );
+    let (top, bottom) = (
+        on_plane(Vec2::new(24.0, 0.0)).y as f64,
+        on_plane(Vec2::new(24.0, hf as f32)).y as f64,
+    );
+    let raster_x = |x: f64| wf * (x - left) / (right - left);
+    let raster_y = |y: f64| hf * (y - top) / (bottom - top);
+    let (cx, cy, sx, sy) = (0.093, -0.071, 1.037, 0.811);
+    let (x0, x1) = sorted(raster_x(cx - sx), raster_x(cx + sx));
+    let (y0, y1) = sorted(raster_y(cy - sy), raster_y(cy + sy));
+    let overlap =
+        |a: f64, b: f64, i: u32| (b.min(f64::from(i) + 1.0) - a.max(f64::from(i))).max(0.0);
+    let mut out = Vec::new();
+    for py in 0..h {
+        for px in 0..w {
+            let f = overlap(x0, x1, px) * overlap(y0, y1, py);
+            out.push(RADIANCE.map(|l| l * f));
+        }
+    }
+    out
+}
+
+fn sorted(a: f64, b: f64) -> (f64, f64) {
+    if a < b { (a, b) } else { (b, a) }
+}
+
+/// The pixels the light's edge crosses (partly covered).
+fn edge_pixels(exact: &[[f64; 3]]) -> Vec<usize> {
+    (0..exact.len())
+        .filter(|&i| exact[i][0] > 1e-6 && exact[i][0] < RADIANCE[0] - 1e-6)
+        .collect()
+}
+
+/// Z = Σ(value − scale·exact) / √Σ var over `pixels`, per channel.
+fn bias_z(img: &FilmImage, exact: &[[f64; 3]], pixels: &[usize], scale: f64) -> [f64; 3] {
+    let var = img.variance.as_ref().expect("a variance estimate");
+    let mut z = [0.0; 3];
+    for (c, zc) in z.iter_mut().enumerate() {
+        let (mut num, mut den) = (0.0, 0.0);
+        for &i in pixels {
+            num += f64::from(img.rgb[i][c]) - scale * exact[i][c];
+            den += f64::from(var[i][c]);
+        }
+        *zc = num / den.sqrt();
+    }
+    z
+}
+
+fn mse(img: &FilmImage, exact: &[[f64; 3]]) -> f64 {
+    let mut s = 0.0;
+    for (v, e) in img.rgb.iter().zip(exact) {
+        for c in 0..3 {
+            s += (f64::from(v[c]) - e[c]).powi(2);
+        }
+    }
+    s / (3 * exact.len()) as f64
+}
+
+#[test]
+fn adaptive_image_of_a_light_edge_matches_the_closed_form_within_3_sigma() {
+    let path = edge_scene();
+    let (scene, film, stats) = render_file(&path, &[("adaptive", "on")], None);
+    let img = film.image();
+    let exact = exact(&scene);
+    let edge = edge_pixels(&exact);
+    assert!(edge.len() > 100, "{} edge pixels", edge.len());
+    let a = stats.adaptive.expect("adaptive stats");
+    assert!(a.max_spp > 4 * 16, "the edge got more samples: {a:?}");
+    let z = bias_z(&img, &exact, &edge, 1.0);
+    let control = bias_z(&img, &exact, &edge, 1.05);
+    for c in 0..3 {
+        assert!(
+            z[c].abs() < 3.0,
+            "channel {c}: z = {:.2} (control {:.2})",
+            z[c],
+            control[c]
+        );
+        assert!(
+            control[c].abs() > 3.0,
+            "channel {c}: a 5% error is not seen (z = {:.2})",
+            control[c]
+        );
+    }
+    // The per-pixel variance estimate predicts each edge pixel's error.
+    let var = img.variance.as_ref().unwrap();
+    let beyond = edge
+        .iter()
+        .filter(|&&i| {
+            (f64::from(img.rgb[i].r) - exact[i][0]).abs() > 3.0 * f64::from(var[i].r).sqrt()
+        })
+        .count();
+    assert!(
+        beyond * 20 < edge.len(),
+        "{beyond} of {} edge pixels beyond 3σ",
+        edge.len()
+    );
+    // Pixels the light covers whole or not at all take exact values.
+    for (i, (v, e)) in img.rgb.iter().zip(&exact).enumerate() {
+        if !edge.contains(&i) {
+            assert!((f64::from(v.r) - e[0]).abs() < 1e-5, "pixel {i}");
+        }
+    }
+}
+
+#[test]
+fn adaptive_sampling_spends_the_same_budget_for_a_fraction_of_the_error() {
+    let path = edge_scene();
+    let (scene, uniform_film, uniform) = render_file(&path, &[], None);
+    let (_, adaptive_film, adaptive) = render_file(&path, &[("adaptive", "on")], None);
+    let exact = exact(&scene);
+    // Stochastic rounding: the budget holds in expectation, here to 1%.
+    let ratio = adaptive.samples as f64 / uniform.samples as f64;
+    assert!(
+        (ratio - 1.0).abs() < 0.01,
+        "samples {} vs {}",
+        adaptive.samples,
+        uniform.samples
+    );
+    let (mu, ma) = (
+        mse(&uniform_film.image(), &exact),
+        mse(&adaptive_film.image(), &exact),
+    );
+    // All the error is on the edge, and the interior has none: the edge's
+    // share of the samples grows several-fold.
+    assert!(ma < 0.4 * mu, "MSE adaptive {ma:.3e} vs uniform {mu:.3e}");
+}
+
+#[test]
+fn adaptive_images_do_not_depend_on_the_thread_count() {
+    let path = edge_scene();
+    let (_, one, _) = render_file(&path, &[("adaptive", "on"), ("threads", "1")], None);
+    let (_, two, _) = render_file(&path, &[("adaptive", "on"), ("threads", "2")], None);
+    assert_eq!(one.image(), two.image());
+}
+
+#[test]
+fn adaptive_refuses_what_it_cannot_do_unbiased() {
+    let path = edge_scene();
+    for (key, value, why) in [
+        ("time_limit", "1", "time_limit"),
+        ("sampler", "stratified", "stratified"),
+        ("filter", "gaussian", "box filter"),
+        ("spp", "2", "three passes"),
+        ("integrator", "light", "splats"),
+    ] {
+        let overrides = vec![
+            ("adaptive".to_string(), "on".to_string()),
+            (key.to_string(), value.to_string()),
+        ];
+        let (scene, accel) = ember::render::prepare_scene(&path, &overrides, &mut Warnings::new())
+            .unwrap_or_else(|e| panic!("{e}"));
+        let integrator = ember::integrator::build(&scene.settings).unwrap();
+        let options = LoopOptions {
+            progress: ProgressMode::Quiet,
+            cancel: None,
+        };
+        let err = render(&scene, accel.as_ref(), integrator.as_ref(), &options)
+            .err()
+            .unwrap_or_else(|| panic!("{key} = {value} was accepted"))
+            .to_string();
+        assert!(
+            err.contains("adaptive") && err.contains(why),
+            "{key} = {value}: {err}"
+        );
+    }
+}
