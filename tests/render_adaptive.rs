@@ -4,7 +4,7 @@
 //! fraction of the pixel it covers. Its edge pixels are where a sample
 //! either sees the light or not — the Cornell box's light edge in
 //! miniature. Checked: the adaptive image is unbiased (within 3σ of the
-//! closed form, with a control that a 5% error is seen), its error at equal
+//! closed form over 64 seeds, with a control that a 2% error is seen), its error at equal
 //! samples is far below the uniform image's, it spends the budget, it is
 //! the same for any thread count, and what it cannot do unbiased is refused
 //! with the key named.
@@ -92,21 +92,6 @@ fn edge_pixels(exact: &[[f64; 3]]) -> Vec<usize> {
         .collect()
 }
 
-/// Z = Σ(value − scale·exact) / √Σ var over `pixels`, per channel.
-fn bias_z(img: &FilmImage, exact: &[[f64; 3]], pixels: &[usize], scale: f64) -> [f64; 3] {
-    let var = img.variance.as_ref().expect("a variance estimate");
-    let mut z = [0.0; 3];
-    for (c, zc) in z.iter_mut().enumerate() {
-        let (mut num, mut den) = (0.0, 0.0);
-        for &i in pixels {
-            num += f64::from(img.rgb[i][c]) - scale * exact[i][c];
-            den += f64::from(var[i][c]);
-        }
-        *zc = num / den.sqrt();
-    }
-    z
-}
-
 fn mse(img: &FilmImage, exact: &[[f64; 3]]) -> f64 {
     let mut s = 0.0;
     for (v, e) in img.rgb.iter().zip(exact) {
@@ -119,29 +104,55 @@ fn mse(img: &FilmImage, exact: &[[f64; 3]]) -> f64 {
 
 #[test]
 fn adaptive_image_of_a_light_edge_matches_the_closed_form_within_3_sigma() {
+    closed_form_check("independent");
+}
+
+/// `qmc` continues each pixel's Sobol' sequence past the pilot: every
+/// point is uniform over the pixel, so the image is unbiased too (its
+/// variance estimate across passes is conservative, which the 2% control
+/// must still see through).
+#[test]
+fn adaptive_qmc_image_of_a_light_edge_matches_the_closed_form_within_3_sigma() {
+    closed_form_check("qmc");
+}
+
+/// Renders with this many seeds pooled into one bias statistic.
+const SEEDS: u64 = 64;
+
+fn closed_form_check(sampler: &str) {
     let path = edge_scene();
-    let (scene, film, stats) = render_file(&path, &[("adaptive", "on")], None);
+    let render = |seed: u64| {
+        let seed = seed.to_string();
+        let overrides = [("adaptive", "on"), ("sampler", sampler), ("seed", &seed)];
+        render_file(&path, &overrides, None)
+    };
+    let (scene, film, stats) = render(0);
     let img = film.image();
     let exact = exact(&scene);
     let edge = edge_pixels(&exact);
     assert!(edge.len() > 100, "{} edge pixels", edge.len());
     let a = stats.adaptive.expect("adaptive stats");
     assert!(a.max_spp > 4 * 16, "the edge got more samples: {a:?}");
-    let z = bias_z(&img, &exact, &edge, 1.0);
-    let control = bias_z(&img, &exact, &edge, 1.05);
-    for c in 0..3 {
-        assert!(
-            z[c].abs() < 3.0,
-            "channel {c}: z = {:.2} (control {:.2})",
-            z[c],
-            control[c]
-        );
-        assert!(
-            control[c].abs() > 3.0,
-            "channel {c}: a 5% error is not seen (z = {:.2})",
-            control[c]
-        );
+    // The channels are one image scaled (radiance 3, 2, 1): the red one.
+    let (mut num, mut control_num, mut den) = (0.0, 0.0, 0.0);
+    for seed in 0..SEEDS {
+        let img = render(seed).1.image();
+        let var = img.variance.as_ref().expect("a variance estimate");
+        for &i in &edge {
+            num += f64::from(img.rgb[i].r) - exact[i][0];
+            control_num += f64::from(img.rgb[i].r) - 1.02 * exact[i][0];
+            den += f64::from(var[i].r);
+        }
     }
+    let (z, control) = (num / den.sqrt(), control_num / den.sqrt());
+    assert!(
+        z.abs() < 3.0,
+        "z = {z:.2} over {SEEDS} seeds (control {control:.2})"
+    );
+    assert!(
+        control.abs() > 3.0,
+        "a 2% error is not seen (z = {control:.2})"
+    );
     // The per-pixel variance estimate predicts each edge pixel's error.
     let var = img.variance.as_ref().unwrap();
     let beyond = edge

@@ -27,9 +27,11 @@
 //! is an unbiased estimate: so is the image. One coupling remains: the
 //! allocation's scale (the `c` of `nᵢ = c·qᵢ` that spends the budget,
 //! [`allocate`]) is a function of every pixel's predictor, one pixel's
-//! samples among A. Its effect is below what the tests can resolve
-//! (`tests/render_adaptive.rs`; this module's unit test shows a predictor
-//! that reads the pixel itself does bias the mean).
+//! samples among A. Its effect is below what the tests resolve:
+//! `tests/render_adaptive.rs` pools 64 renders of a closed-form light edge
+//! (z = −0.5; a predictor that also reads the pixel's own variance gives
+//! z = −4.7 there), and this module's unit test shows that such a
+//! predictor biases an edge pixel's mean at z > 10.
 //!
 //! Every pixel keeps at least the pilot's samples, so a pixel whose
 //! neighbourhood the pilot misjudged still converges, just more slowly.
