@@ -119,11 +119,44 @@ fn adaptive_qmc_image_of_a_light_edge_matches_the_closed_form_within_3_sigma() {
 /// Renders with this many seeds pooled into one bias statistic.
 const SEEDS: u64 = 64;
 
+/// A time limit: the pilot is a quarter of the time, the passes keep the
+/// time budget's sizes; each image is still unbiased.
+#[test]
+fn adaptive_image_under_a_time_limit_matches_the_closed_form_within_3_sigma() {
+    closed_form_check_with(
+        "independent",
+        &[("time_limit", "0.02"), ("spp", "100000")],
+        16,
+    );
+}
+
+/// Only a target error: a pilot of two passes, then adaptive passes until
+/// the estimate meets it.
+#[test]
+fn adaptive_render_to_a_target_error_stops_there() {
+    // No spp: the render is open-ended.
+    let path = scratch("adaptive-edge-open.toml");
+    write_atomic(&path, EDGE_SCENE.replace("spp = 16\n", "")).unwrap();
+    let overrides = [("adaptive", "on"), ("target_error", "0.002")];
+    let (_, film, stats) = render_file(&path, &overrides, None);
+    assert_eq!(stats.stop, ember::render::StopReason::TargetError);
+    let a = stats.adaptive.expect("adaptive stats");
+    assert_eq!(a.pilot_spp, 32, "two passes of 16");
+    assert!(a.max_spp > 4 * a.min_spp, "{a:?}");
+    assert!(stats.estimated_error.is_some_and(|e| e <= 0.002));
+    assert!(film.passes() >= 8);
+}
+
 fn closed_form_check(sampler: &str) {
+    closed_form_check_with(sampler, &[], SEEDS);
+}
+
+fn closed_form_check_with(sampler: &str, extra: &[(&str, &str)], seeds: u64) {
     let path = edge_scene();
     let render = |seed: u64| {
         let seed = seed.to_string();
-        let overrides = [("adaptive", "on"), ("sampler", sampler), ("seed", &seed)];
+        let mut overrides = vec![("adaptive", "on"), ("sampler", sampler), ("seed", &seed)];
+        overrides.extend_from_slice(extra);
         render_file(&path, &overrides, None)
     };
     let (scene, film, stats) = render(0);
@@ -132,10 +165,13 @@ fn closed_form_check(sampler: &str) {
     let edge = edge_pixels(&exact);
     assert!(edge.len() > 100, "{} edge pixels", edge.len());
     let a = stats.adaptive.expect("adaptive stats");
-    assert!(a.max_spp > 4 * 16, "the edge got more samples: {a:?}");
+    assert!(
+        a.max_spp > 4 * a.min_spp,
+        "the edge got more samples: {a:?}"
+    );
     // The channels are one image scaled (radiance 3, 2, 1): the red one.
     let (mut num, mut control_num, mut den) = (0.0, 0.0, 0.0);
-    for seed in 0..SEEDS {
+    for seed in 0..seeds {
         let img = render(seed).1.image();
         let var = img.variance.as_ref().expect("a variance estimate");
         for &i in &edge {
@@ -209,7 +245,6 @@ fn adaptive_images_do_not_depend_on_the_thread_count() {
 fn adaptive_refuses_what_it_cannot_do_unbiased() {
     let path = edge_scene();
     for (key, value, why) in [
-        ("time_limit", "1", "time_limit"),
         ("sampler", "stratified", "stratified"),
         ("filter", "gaussian", "box filter"),
         ("spp", "2", "three passes"),

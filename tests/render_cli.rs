@@ -175,7 +175,7 @@ fn renders_a_bare_obj_and_says_what_it_chose() {
 }
 
 #[test]
-fn adaptive_flag_reports_its_counts_and_refuses_a_time_limit() {
+fn adaptive_flag_reports_its_counts_and_refuses_a_stratified_sampler() {
     let d = dir("adaptive");
     let exr = d.join("cornell-adaptive.exr");
     let out = ember()
@@ -196,8 +196,8 @@ fn adaptive_flag_reports_its_counts_and_refuses_a_time_limit() {
             "--quiet",
             "--no-png",
             "--adaptive",
-            "--time-limit",
-            "1",
+            "--sampler",
+            "stratified",
         ])
         .args(["-o"])
         .arg(&exr)
@@ -207,7 +207,7 @@ fn adaptive_flag_reports_its_counts_and_refuses_a_time_limit() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(
-        stderr.contains("setting \"adaptive\"") && stderr.contains("time_limit"),
+        stderr.contains("setting \"adaptive\"") && stderr.contains("stratified"),
         "{stderr}"
     );
     assert!(!stderr.contains("panicked"), "{stderr}");

@@ -35,6 +35,18 @@
 //!
 //! Every pixel keeps at least the pilot's samples, so a pixel whose
 //! neighbourhood the pilot misjudged still converges, just more slowly.
+//!
+//! # Budgets
+//!
+//! The allocation gives each pixel a weight: its share of every pass after
+//! the pilot, per nominal sample of the pass ([`AdaptivePlan`]). A fixed
+//! spp plans for that spp and its pilot is the `adaptive_pilot` fraction of
+//! its passes; a time limit's pilot is that fraction of the time, and the
+//! plan assumes the pilot is that fraction of the samples too; with only
+//! `target_error` the pilot is two passes. The passes then keep the sizes
+//! the schedule gives them (the time budget's included, so a time-limited
+//! render ends as a uniform one does), and the stop rules see the film as
+//! they would without adaptive sampling.
 
 use crate::Error;
 use crate::film::{FilmImage, Filter, PixelRect};
@@ -49,25 +61,69 @@ pub const DEFAULT_PILOT: f64 = 0.25;
 /// time of a tile whose predictor is extreme).
 pub const MAX_SPP_FACTOR: f64 = 64.0;
 
+/// When the pilot ends ([`Setup::pilot_done`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PilotEnd {
+    /// After this many passes (a fixed spp: a fraction of its passes).
+    Passes(u32),
+    /// After the first pass that ends this many seconds into the render
+    /// (a time limit: the fraction of it), and at least two passes.
+    Seconds(f64),
+}
+
 /// What an adaptive render does, decided before it starts ([`setup`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Setup {
-    /// Uniform passes of the pilot.
-    pub pilot_passes: u32,
-    /// Passes in all (pilot and adaptive).
-    pub passes: u32,
-    /// Mean samples per pixel over the whole render.
-    pub mean_spp: u64,
+    /// When the pilot ends.
+    pub pilot_end: PilotEnd,
+    /// The pilot's fraction of the render (`adaptive_pilot`).
+    pub pilot_fraction: f64,
+    /// The mean spp of the whole render, when fixed.
+    pub target_spp: Option<u64>,
+}
+
+impl Setup {
+    /// Whether the pilot is over after `passes` passes, `elapsed` seconds
+    /// into the render.
+    pub fn pilot_done(&self, passes: u32, elapsed: f64) -> bool {
+        match self.pilot_end {
+            PilotEnd::Passes(n) => passes >= n,
+            PilotEnd::Seconds(t) => passes >= 2 && elapsed >= t,
+        }
+    }
+
+    /// The mean spp the allocation plans for after a pilot of `pilot_spp`:
+    /// the target when fixed, else what the pilot's fraction implies
+    /// (the pilot spp over the fraction; a time-limited render stopped
+    /// by its clock spends it in the proportions planned, at whatever
+    /// total it reaches).
+    pub fn planned_spp(&self, pilot_spp: u64) -> f64 {
+        let implied = pilot_spp as f64 / self.pilot_fraction;
+        match self.target_spp {
+            Some(t) => (t as f64).min(if self.time_limited() {
+                implied
+            } else {
+                t as f64
+            }),
+            None => implied,
+        }
+    }
+
+    fn time_limited(&self) -> bool {
+        matches!(self.pilot_end, PilotEnd::Seconds(_))
+    }
 }
 
 /// The adaptive render `settings` ask for, with passes of `pass_spp`
-/// toward `target_spp` (whole passes) and `filter`; `None` when
-/// `adaptive` is off. Refuses, naming the key, what it cannot do
-/// unbiased: an open-ended budget (`time_limit`, `target_error`), a
-/// sampler whose pass is one jointly stratified point set (a pixel taking
-/// part of it would not be uniform over the pixel), a filter wider than
-/// the unit box (a sample would reach neighbours whose counts it
-/// decides), splatting integrators, and fewer than three passes.
+/// toward `target_spp` (whole passes; `None` = open-ended) and `filter`;
+/// `None` when `adaptive` is off. The pilot is the `adaptive_pilot`
+/// fraction of the passes (a fixed spp), of the time (`time_limit`), or
+/// two passes (only `target_error`). Refuses, naming the key, what it
+/// cannot do unbiased: a sampler whose pass is one jointly stratified
+/// point set (a pixel taking part of it would not be uniform over the
+/// pixel), a filter wider than the unit box (a sample would reach
+/// neighbours whose counts it decides), splatting integrators, and a fixed
+/// spp of fewer than three passes.
 pub fn setup(
     settings: &Settings,
     target_spp: Option<u64>,
@@ -82,14 +138,6 @@ pub fn setup(
         Err(Error::Invalid(format!(
             "setting \"adaptive\" = \"on\": {why}"
         )))
-    };
-    let target = match (target_spp, settings.time_limit, settings.target_error) {
-        (Some(t), None, None) => t,
-        _ => {
-            return refuse(
-                "adaptive sampling spreads a fixed budget of spp; it does not combine with time_limit or target_error".into(),
-            );
-        }
     };
     if !matches!(
         settings.sampler,
@@ -109,18 +157,24 @@ pub fn setup(
             settings.integrator
         ));
     }
-    let passes = (target / u64::from(pass_spp.max(1))) as u32;
-    if passes < 3 {
-        return refuse(format!(
-            "it needs at least three passes (a pilot of two, then one); spp {target} with pass_spp {pass_spp} gives {passes}"
-        ));
-    }
-    let pilot_passes =
-        ((f64::from(passes) * settings.adaptive_pilot).round() as u32).clamp(2, passes - 1);
+    let fraction = settings.adaptive_pilot;
+    let pilot_end = match (settings.time_limit, target_spp) {
+        (Some(limit), _) => PilotEnd::Seconds(limit * fraction),
+        (None, Some(target)) => {
+            let passes = (target / u64::from(pass_spp.max(1))) as u32;
+            if passes < 3 {
+                return refuse(format!(
+                    "it needs at least three passes (a pilot of two, then one); spp {target} with pass_spp {pass_spp} gives {passes}"
+                ));
+            }
+            PilotEnd::Passes(((f64::from(passes) * fraction).round() as u32).clamp(2, passes - 1))
+        }
+        (None, None) => PilotEnd::Passes(2),
+    };
     Ok(Some(Setup {
-        pilot_passes,
-        passes,
-        mean_spp: target,
+        pilot_end,
+        pilot_fraction: fraction,
+        target_spp,
     }))
 }
 
@@ -317,92 +371,103 @@ impl PassPixels {
     }
 }
 
-/// The adaptive part of a render: each pixel's samples beyond the pilot,
-/// handed out over the remaining passes.
+/// The adaptive part of a render: each pixel's share of every pass after
+/// the pilot.
 #[derive(Clone, Debug)]
 pub struct AdaptivePlan {
     region: PixelRect,
-    /// Samples each pixel still takes, in all.
-    extra: Vec<u32>,
-    /// The sampler index of each pixel's next sample.
+    /// Per pixel: its samples per nominal sample of a pass (mean 1 over
+    /// the pixels).
+    weights: Vec<f64>,
+    /// The sampler index of each pixel's next sample (= the samples it has
+    /// taken, pilot included).
     next: Vec<u64>,
-    passes: u32,
-    done: u32,
+    seed: u64,
+    /// Adaptive passes added so far.
+    done: u64,
 }
 
 impl AdaptivePlan {
     /// The plan after a pilot of `pilot_spp` samples per pixel whose image
-    /// is `pilot` (over `region`, the film's window = its sample region):
-    /// `mean_spp` samples per pixel on average in all, in `passes` more
-    /// passes. `seed` drives the rounding ([`round_counts`]).
+    /// is `pilot` (over `region`, the film's window = its sample region),
+    /// for `planned_spp` samples per pixel on average in all
+    /// ([`Setup::planned_spp`]): pixel i's share of the samples after the
+    /// pilot is `nᵢ − pilot_spp`, with `nᵢ` from [`allocate`]. `seed`
+    /// drives the rounding ([`round_counts`]).
     pub fn new(
         pilot: &FilmImage,
         region: PixelRect,
         pilot_spp: u64,
-        mean_spp: u64,
-        passes: u32,
+        planned_spp: f64,
         seed: u64,
     ) -> AdaptivePlan {
         let area = region.area();
         debug_assert_eq!(pilot.width * pilot.height, area, "the pilot of this region");
         let floor = pilot_spp as f64;
-        let mean = (mean_spp as f64).max(floor);
-        let targets = match predict(pilot) {
-            Some(q) => allocate(&q, floor, mean, mean * MAX_SPP_FACTOR),
-            None => vec![mean; area],
+        let mean = planned_spp.max(floor + 1.0);
+        let extra: Vec<f64> = match predict(pilot) {
+            Some(q) => allocate(&q, floor, mean, mean * MAX_SPP_FACTOR)
+                .iter()
+                .map(|&n| n - floor)
+                .collect(),
+            None => vec![mean - floor; area],
         };
-        let extra_targets: Vec<f64> = targets.iter().map(|&n| n - floor).collect();
+        let mean_extra = extra.iter().sum::<f64>() / area.max(1) as f64;
+        let weights = if mean_extra > 0.0 {
+            extra.iter().map(|&e| e / mean_extra).collect()
+        } else {
+            vec![1.0; area]
+        };
         AdaptivePlan {
             region,
-            extra: round_counts(&extra_targets, seed),
+            weights,
             next: vec![pilot_spp; area],
-            passes: passes.max(1),
+            seed,
             done: 0,
         }
     }
 
-    /// Samples per pixel in all (pilot included): the smallest and largest.
-    pub fn spp_range(&self, pilot_spp: u64) -> (u64, u64) {
-        let min = self.extra.iter().min().map_or(0, |&e| u64::from(e));
-        let max = self.extra.iter().max().map_or(0, |&e| u64::from(e));
-        (pilot_spp + min, pilot_spp + max)
+    /// The fewest and most samples a pixel has taken (pilot included).
+    pub fn spp_range(&self) -> (u64, u64) {
+        let min = self.next.iter().copied().min().unwrap_or(0);
+        let max = self.next.iter().copied().max().unwrap_or(0);
+        (min, max)
     }
 
-    /// Samples the plan adds in all.
-    pub fn total(&self) -> u64 {
-        self.extra.iter().map(|&e| u64::from(e)).sum()
-    }
-
-    /// The next pass: pixel i's `extra` split as evenly as it goes over
-    /// the passes (the remainder to passes rotated by the pixel index, so
-    /// that no pass is much larger than another).
-    pub fn next_pass(&mut self) -> PassPixels {
-        let k = self.done % self.passes;
-        let passes = self.passes;
-        let mut total = 0;
-        let pixels = self
-            .extra
+    /// The next pass, of `nominal_spp` samples per pixel on average: pixel
+    /// i takes `nominal_spp × weightᵢ`, rounded at random per (pass,
+    /// pixel) ([`round_counts`]), from its next sample index on.
+    /// [`AdaptivePlan::commit`] records it once it is in the film.
+    pub fn next_pass(&self, nominal_spp: u32) -> PassPixels {
+        let targets: Vec<f64> = self
+            .weights
             .iter()
-            .zip(&mut self.next)
-            .enumerate()
-            .map(|(i, (&e, next))| {
-                let rotated = (k + (i as u64 % u64::from(passes)) as u32) % passes;
-                let count = e / passes + u32::from(rotated < e % passes);
-                let p = PixelSamples {
-                    first: *next,
-                    count,
-                };
-                *next += u64::from(count);
+            .map(|&w| w * f64::from(nominal_spp))
+            .collect();
+        let counts = round_counts(&targets, mix64(self.seed ^ mix64(self.done)));
+        let mut total = 0;
+        let pixels = counts
+            .iter()
+            .zip(&self.next)
+            .map(|(&count, &first)| {
                 total += u64::from(count);
-                p
+                PixelSamples { first, count }
             })
             .collect();
-        self.done += 1;
         PassPixels {
             region: self.region,
             pixels,
             total,
         }
+    }
+
+    /// Records `pass` (from [`AdaptivePlan::next_pass`]) as rendered and
+    /// kept: its samples' indices are used.
+    pub fn commit(&mut self, pass: &PassPixels) {
+        for (next, p) in self.next.iter_mut().zip(&pass.pixels) {
+            *next += u64::from(p.count);
+        }
+        self.done += 1;
     }
 }
 
@@ -488,7 +553,7 @@ mod tests {
     }
 
     #[test]
-    fn passes_hand_out_every_extra_sample_once_in_index_order() {
+    fn passes_continue_each_pixel_and_spend_its_weight() {
         let region = PixelRect {
             x0: 0,
             y0: 0,
@@ -497,22 +562,36 @@ mod tests {
         };
         let mut plan = AdaptivePlan {
             region,
-            extra: vec![0, 5, 12],
+            weights: vec![0.0, 0.5, 2.5],
             next: vec![4; 3],
-            passes: 4,
+            seed: 3,
             done: 0,
         };
         let mut seen = vec![Vec::new(); 3];
-        for _ in 0..4 {
-            let pass = plan.next_pass();
+        let passes = 2000;
+        for _ in 0..passes {
+            let pass = plan.next_pass(4);
             for (x, s) in seen.iter_mut().enumerate() {
                 let p = pass.get(x as i64, 0);
                 s.extend(p.first..p.first + u64::from(p.count));
             }
+            plan.commit(&pass);
         }
-        assert!(seen[0].is_empty());
-        assert_eq!(seen[1], (4..9).collect::<Vec<_>>());
-        assert_eq!(seen[2], (4..16).collect::<Vec<_>>());
+        assert!(seen[0].is_empty(), "weight 0 takes nothing");
+        for s in &seen[1..] {
+            // Every index once, in order, from the pilot's end.
+            assert!(s.iter().copied().eq(4..4 + s.len() as u64));
+        }
+        // 2 and 10 expected per pass; rounding of 10.0 is exact, of 2.0 too.
+        assert_eq!(seen[1].len(), 2 * passes);
+        assert_eq!(seen[2].len(), 10 * passes);
+        assert_eq!(plan.spp_range(), (4, 4 + 10 * passes as u64));
+        // A pass not committed (cut at a time limit) uses no index.
+        let uncommitted = plan.next_pass(4);
+        assert_eq!(
+            uncommitted.get(2, 0).first,
+            plan.next_pass(4).get(2, 0).first
+        );
     }
 
     /// Pixels whose sample is 1 with probability p, else 0 (a light's

@@ -414,7 +414,7 @@ fn render_in_pool(
         integrator.light_paths_per_sample(),
     )?;
     let mut adaptive_plan: Option<AdaptivePlan> = None;
-    let mut adaptive_stats = None;
+    let mut pilot_spp = None;
     let progress = Progress::new(
         options.progress,
         schedule.target_spp().map(|t| t * region.area() as u64),
@@ -447,8 +447,8 @@ fn render_in_pool(
                 StopReason::TimeLimit
             };
         };
-        if let Some(a) = &mut adaptive_plan {
-            plan.pixels = Some(Arc::new(a.next_pass()));
+        if let Some(a) = &adaptive_plan {
+            plan.pixels = Some(Arc::new(a.next_pass(plan.spp)));
         }
         let tile_samples = |tile: &PixelRect| match &plan.pixels {
             Some(p) => p.tile_total(tile),
@@ -486,32 +486,26 @@ fn render_in_pool(
             rays.add(&r.rays);
             pass_buffer.merge_tile(r.buffer);
         }
-        match &plan.pixels {
-            Some(p) => {
+        match (&plan.pixels, &mut adaptive_plan) {
+            (Some(p), Some(a)) => {
                 let counts: Vec<u32> = p.counts().collect();
                 film.add_pass_per_pixel(&pass_buffer, &counts);
+                a.commit(p);
             }
-            None => film.add_pass(&pass_buffer, plan.spp, splat_scale(plan.spp)),
+            _ => film.add_pass(&pass_buffer, plan.spp, splat_scale(plan.spp)),
         }
         pass_sizes.push(plan.spp);
-        if let Some(setup) = adaptive_setup {
-            if film.passes() == setup.pilot_passes {
-                let pilot_spp = film.samples_per_pixel();
-                let a = AdaptivePlan::new(
+        if let (Some(setup), None) = (adaptive_setup, &adaptive_plan) {
+            if setup.pilot_done(film.passes(), start.elapsed().as_secs_f64()) {
+                let spp = film.samples_per_pixel();
+                pilot_spp = Some(spp);
+                adaptive_plan = Some(AdaptivePlan::new(
                     &film.image(),
                     region,
-                    pilot_spp,
-                    setup.mean_spp,
-                    setup.passes - setup.pilot_passes,
+                    spp,
+                    setup.planned_spp(spp),
                     settings.seed,
-                );
-                let (min_spp, max_spp) = a.spp_range(pilot_spp);
-                adaptive_stats = Some(AdaptiveStats {
-                    pilot_spp,
-                    min_spp,
-                    max_spp,
-                });
-                adaptive_plan = Some(a);
+                ));
             }
         }
         schedule.record(plan.spp, trace, pass_start.elapsed().as_secs_f64() - trace);
@@ -534,6 +528,17 @@ fn render_in_pool(
         }
     };
     progress.finish();
+    let adaptive_stats = match (pilot_spp, &adaptive_plan) {
+        (Some(pilot_spp), Some(a)) => {
+            let (min_spp, max_spp) = a.spp_range();
+            Some(AdaptiveStats {
+                pilot_spp,
+                min_spp,
+                max_spp,
+            })
+        }
+        _ => None,
+    };
     let spp = film.samples_per_pixel();
     let samples = if adaptive_stats.is_some() {
         film.samples()

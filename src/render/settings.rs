@@ -100,11 +100,11 @@ pub const SETTING_KEYS: &[(&str, &str)] = &[
     ),
     (
         "adaptive",
-        "adaptive sampling on or off: a pilot of uniform passes, then the rest of the spp spread over pixels in proportion to their neighbours' noise; unbiased (needs spp, the box filter, and the independent or qmc sampler; default off)",
+        "adaptive sampling on or off: a pilot of uniform passes, then the rest of the spp (or of the time) spread over pixels in proportion to their neighbours' noise; unbiased (needs the box filter and the independent or qmc sampler; default off)",
     ),
     (
         "adaptive_pilot",
-        "fraction of the spp the adaptive pilot takes, in (0, 1) (default 0.25; at least two passes)",
+        "fraction of the spp (or of the time_limit) the adaptive pilot takes, in (0, 1) (default 0.25; at least two passes; two passes with only target_error)",
     ),
 ];
 
