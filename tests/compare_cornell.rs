@@ -3,7 +3,9 @@
 //! and a deliberately changed light (every emitter ×1.05) is rejected —
 //! through the library and through the binary's exit code (0 agree,
 //! 3 disagree). The t-based expected fraction of |z| > 3 is checked
-//! against the observed one for the agreeing pair.
+//! against the observed one for the agreeing pair. Adaptive and uniform
+//! sampling agree too (the path tracer at 64 spp), and a brighter light
+//! under adaptive sampling is rejected.
 
 mod converge_support;
 
@@ -108,4 +110,25 @@ fn the_binary_exits_non_zero_when_renders_disagree() {
     let bad = run("accel=quantum");
     assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("accel"));
+}
+
+/// Adaptive sampling is unbiased on the real scene: the path tracer's
+/// Cornell box with and without it agrees, pixel by pixel through each
+/// render's variance estimate, while a light 3% brighter under adaptive
+/// sampling is rejected.
+#[test]
+fn adaptive_and_uniform_path_tracing_agree() {
+    let with = |b: &str| {
+        let mut o = options("adaptive=off", b);
+        o.settings.retain(|(k, _)| k != "integrator" && k != "spp");
+        o.settings.push(("spp".into(), "64".into()));
+        let (c, _, _) = compare(&o, &mut |_| {}).unwrap();
+        eprintln!("{}", c.text());
+        c
+    };
+    let c = with("adaptive=on");
+    assert!(c.agree, "{:?}", c.reasons);
+    let brighter = with("adaptive=on,light_scale=1.03");
+    assert!(!brighter.agree);
+    assert!(brighter.z.iter().all(|z| *z < -4.0), "{:?}", brighter.z);
 }

@@ -120,13 +120,17 @@ fn adaptive_qmc_image_of_a_light_edge_matches_the_closed_form_within_3_sigma() {
 const SEEDS: u64 = 64;
 
 /// A time limit: the pilot is a quarter of the time, the passes keep the
-/// time budget's sizes; each image is still unbiased.
+/// time budget's sizes; each image is still unbiased. How many passes fit
+/// depends on the machine's load, and with few passes a pixel's variance
+/// estimate has few degrees of freedom (heavier tails than 3σ assumes), so
+/// only the pooled statistic is checked.
 #[test]
 fn adaptive_image_under_a_time_limit_matches_the_closed_form_within_3_sigma() {
     closed_form_check_with(
         "independent",
-        &[("time_limit", "0.02"), ("spp", "100000")],
+        &[("time_limit", "0.05"), ("spp", "100000")],
         16,
+        false,
     );
 }
 
@@ -148,10 +152,12 @@ fn adaptive_render_to_a_target_error_stops_there() {
 }
 
 fn closed_form_check(sampler: &str) {
-    closed_form_check_with(sampler, &[], SEEDS);
+    closed_form_check_with(sampler, &[], SEEDS, true);
 }
 
-fn closed_form_check_with(sampler: &str, extra: &[(&str, &str)], seeds: u64) {
+/// Pools `seeds` renders into one bias statistic; with `per_pixel`, also
+/// checks each edge pixel of the first against its own 3σ.
+fn closed_form_check_with(sampler: &str, extra: &[(&str, &str)], seeds: u64, per_pixel: bool) {
     let path = edge_scene();
     let render = |seed: u64| {
         let seed = seed.to_string();
@@ -183,7 +189,7 @@ fn closed_form_check_with(sampler: &str, extra: &[(&str, &str)], seeds: u64) {
     let (z, control) = (num / den.sqrt(), control_num / den.sqrt());
     assert!(
         z.abs() < 3.0,
-        "z = {z:.2} over {SEEDS} seeds (control {control:.2})"
+        "z = {z:.2} over {seeds} seeds (control {control:.2})"
     );
     assert!(
         control.abs() > 3.0,
@@ -198,7 +204,7 @@ fn closed_form_check_with(sampler: &str, extra: &[(&str, &str)], seeds: u64) {
         })
         .count();
     assert!(
-        beyond * 20 < edge.len(),
+        !per_pixel || beyond * 20 < edge.len(),
         "{beyond} of {} edge pixels beyond 3σ",
         edge.len()
     );

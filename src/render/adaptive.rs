@@ -29,8 +29,8 @@
 //! [`allocate`]) is a function of every pixel's predictor, one pixel's
 //! samples among A. Its effect is below what the tests resolve:
 //! `tests/render_adaptive.rs` pools 64 renders of a closed-form light edge
-//! (z = −0.5; a predictor that also reads the pixel's own variance gives
-//! z = −4.7 there), and this module's unit test shows that such a
+//! (z = −0.4; a predictor that also reads the pixel's own variance gives
+//! z = −4.6 there), and this module's unit test shows that such a
 //! predictor biases an edge pixel's mean at z > 10.
 //!
 //! Every pixel keeps at least the pilot's samples, so a pixel whose

@@ -14,6 +14,11 @@
 //! image stays an average of complete, unbiased passes (keeping the finished tiles of a
 //! cut pass would make which pixels got the extra samples depend on how
 //! long their paths took).
+//!
+//! With `adaptive` on, the passes after a uniform pilot give each pixel
+//! its own number of samples ([`adaptive`]: from its neighbours' noise,
+//! never its own samples); the passes, their sizes and the stop rules are
+//! the same.
 
 pub mod adaptive;
 mod job;
