@@ -29,7 +29,12 @@ Usage::
 
     python3 bench/mitsuba_vs_ember.py target/release/ember ../shared/references \\
         [--spp 16,64,256] [--variants scalar_rgb,llvm_ad_rgb] [--threads 2] \\
-        [--ember-set integrator=path] [--json results.json]
+        [--ember-set integrator=path] [--ember-also adaptive=on] [--json results.json]
+
+``--ember-also adaptive=on`` adds a second ember row per spp level with
+adaptive sampling (docs/benchmarks.md, "Adaptive sampling"), so that the
+like-for-like comparison (uniform spp, as Mitsuba renders) and the
+time-to-error comparison come out of one run.
 
 Until ember's ``path`` integrator exists, ``--ember-set integrator=simple``
 runs ember's direct-lighting integrator: its RMSE is then that of a

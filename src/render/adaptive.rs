@@ -19,9 +19,9 @@
 //! A count chosen from a pixel's own samples biases its mean (a pixel whose
 //! first samples all missed the light would look noiseless and get no
 //! more). Here pixel i's count is a function of its *neighbours'* pilot
-//! samples only — the predictor is the root mean of the per-sample
-//! variances of the eight pixels around it, not its own ([`predict`]) — and
-//! of a hash of (seed, pixel) for the rounding ([`round_counts`]). With the
+//! samples only — the predictor reads the noise and the values of the
+//! eight pixels around it, not its own ([`predict`]) — and of a hash of
+//! (seed, pass, pixel) for the rounding ([`round_counts`]). With the
 //! box filter of radius ½ a pixel's value is the mean of its own samples,
 //! which are independent of its neighbours', so given its count that mean
 //! is an unbiased estimate: so is the image. One coupling remains: the
@@ -31,7 +31,9 @@
 //! `tests/render_adaptive.rs` pools 64 renders of a closed-form light edge
 //! (z = −0.4; a predictor that also reads the pixel's own variance gives
 //! z = −4.6 there), and this module's unit test shows that such a
-//! predictor biases an edge pixel's mean at z > 10.
+//! predictor biases an edge pixel's mean at z > 10. Under a time limit the
+//! number of passes depends on the clock, as it does without adaptive
+//! sampling.
 //!
 //! Every pixel keeps at least the pilot's samples, so a pixel whose
 //! neighbourhood the pilot misjudged still converges, just more slowly.
