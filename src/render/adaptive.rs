@@ -50,6 +50,8 @@
 //! render ends as a uniform one does), and the stop rules see the film as
 //! they would without adaptive sampling.
 
+use std::sync::Arc;
+
 use crate::Error;
 use crate::film::{FilmImage, Filter, PixelRect};
 use crate::render::Settings;
@@ -311,18 +313,26 @@ pub fn allocate(q: &[f64], floor: f64, mean: f64, ceiling: f64) -> Vec<f64> {
 /// fractional part, from a hash of (`seed`, index): the expected count is
 /// the target, and the draw is independent of every sample of the image.
 pub fn round_counts(targets: &[f64], seed: u64) -> Vec<u32> {
-    let key = mix64(seed ^ 0xada9_71e5_a3b1_e5ed);
+    let key = round_key(seed);
     targets
         .iter()
         .enumerate()
-        .map(|(i, &t)| {
-            let t = t.max(0.0);
-            let whole = t.floor();
-            let u = (mix64(key ^ mix64(i as u64)) >> 11) as f64 / (1u64 << 53) as f64;
-            let n = whole + if u < t - whole { 1.0 } else { 0.0 };
-            n.min(f64::from(u32::MAX)) as u32
-        })
+        .map(|(i, &t)| round_count(t, key, i))
         .collect()
+}
+
+fn round_key(seed: u64) -> u64 {
+    mix64(seed ^ 0xada9_71e5_a3b1_e5ed)
+}
+
+/// [`round_counts`] of target `t` at index `i`.
+#[inline]
+fn round_count(t: f64, key: u64, i: usize) -> u32 {
+    let t = t.max(0.0);
+    let whole = t.floor();
+    let u = (mix64(key ^ mix64(i as u64)) >> 11) as f64 / (1u64 << 53) as f64;
+    let n = whole + if u < t - whole { 1.0 } else { 0.0 };
+    n.min(f64::from(u32::MAX)) as u32
 }
 
 /// Samples of one pixel in one pass: the sampler's index of its first and
@@ -335,11 +345,14 @@ pub struct PixelSamples {
     pub count: u32,
 }
 
-/// One adaptive pass: every pixel's samples, over the sample region.
+/// One adaptive pass: every pixel's samples, over the sample region. Four
+/// bytes a pixel of its own (the counts); the first indices are the plan's,
+/// shared until the pass is committed.
 #[derive(Clone, Debug)]
 pub struct PassPixels {
     region: PixelRect,
-    pixels: Vec<PixelSamples>,
+    counts: Vec<u32>,
+    first: Arc<Vec<u64>>,
     total: u64,
 }
 
@@ -348,12 +361,15 @@ impl PassPixels {
     #[inline]
     pub fn get(&self, x: i64, y: i64) -> PixelSamples {
         let i = (y - self.region.y0) as usize * self.region.width() + (x - self.region.x0) as usize;
-        self.pixels[i]
+        PixelSamples {
+            first: self.first[i],
+            count: self.counts[i],
+        }
     }
 
     /// Each pixel's count, row-major over the region (the film's window).
-    pub fn counts(&self) -> impl ExactSizeIterator<Item = u32> + '_ {
-        self.pixels.iter().map(|p| p.count)
+    pub fn counts(&self) -> &[u32] {
+        &self.counts
     }
 
     /// Samples of the pass.
@@ -382,8 +398,8 @@ pub struct AdaptivePlan {
     /// the pixels).
     weights: Vec<f64>,
     /// The sampler index of each pixel's next sample (= the samples it has
-    /// taken, pilot included).
-    next: Vec<u64>,
+    /// taken, pilot included); shared with the pass being rendered.
+    next: Arc<Vec<u64>>,
     seed: u64,
     /// Adaptive passes added so far.
     done: u64,
@@ -423,7 +439,7 @@ impl AdaptivePlan {
         AdaptivePlan {
             region,
             weights,
-            next: vec![pilot_spp; area],
+            next: Arc::new(vec![pilot_spp; area]),
             seed,
             done: 0,
         }
@@ -441,33 +457,32 @@ impl AdaptivePlan {
     /// pixel) ([`round_counts`]), from its next sample index on.
     /// [`AdaptivePlan::commit`] records it once it is in the film.
     pub fn next_pass(&self, nominal_spp: u32) -> PassPixels {
-        let targets: Vec<f64> = self
+        let key = round_key(mix64(self.seed ^ mix64(self.done)));
+        let s = f64::from(nominal_spp);
+        let counts: Vec<u32> = self
             .weights
             .iter()
-            .map(|&w| w * f64::from(nominal_spp))
+            .enumerate()
+            .map(|(i, &w)| round_count(w * s, key, i))
             .collect();
-        let counts = round_counts(&targets, mix64(self.seed ^ mix64(self.done)));
-        let mut total = 0;
-        let pixels = counts
-            .iter()
-            .zip(&self.next)
-            .map(|(&count, &first)| {
-                total += u64::from(count);
-                PixelSamples { first, count }
-            })
-            .collect();
+        let total = counts.iter().map(|&c| u64::from(c)).sum();
         PassPixels {
             region: self.region,
-            pixels,
+            counts,
+            first: Arc::clone(&self.next),
             total,
         }
     }
 
     /// Records `pass` (from [`AdaptivePlan::next_pass`]) as rendered and
-    /// kept: its samples' indices are used.
-    pub fn commit(&mut self, pass: &PassPixels) {
-        for (next, p) in self.next.iter_mut().zip(&pass.pixels) {
-            *next += u64::from(p.count);
+    /// kept: its samples' indices are used. Taking the pass releases its
+    /// share of the indices, so they are updated in place.
+    pub fn commit(&mut self, pass: PassPixels) {
+        let PassPixels { counts, first, .. } = pass;
+        drop(first);
+        let next = Arc::make_mut(&mut self.next);
+        for (n, &c) in next.iter_mut().zip(&counts) {
+            *n += u64::from(c);
         }
         self.done += 1;
     }
@@ -565,7 +580,7 @@ mod tests {
         let mut plan = AdaptivePlan {
             region,
             weights: vec![0.0, 0.5, 2.5],
-            next: vec![4; 3],
+            next: Arc::new(vec![4; 3]),
             seed: 3,
             done: 0,
         };
@@ -577,7 +592,7 @@ mod tests {
                 let p = pass.get(x as i64, 0);
                 s.extend(p.first..p.first + u64::from(p.count));
             }
-            plan.commit(&pass);
+            plan.commit(pass);
         }
         assert!(seen[0].is_empty(), "weight 0 takes nothing");
         for s in &seen[1..] {

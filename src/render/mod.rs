@@ -491,10 +491,11 @@ fn render_in_pool(
             rays.add(&r.rays);
             pass_buffer.merge_tile(r.buffer);
         }
-        match (&plan.pixels, &mut adaptive_plan) {
+        match (plan.pixels.take(), &mut adaptive_plan) {
             (Some(p), Some(a)) => {
-                let counts: Vec<u32> = p.counts().collect();
-                film.add_pass_per_pixel(&pass_buffer, &counts);
+                // The tiles are done: this is the only reference left.
+                let p = Arc::try_unwrap(p).unwrap_or_else(|shared| (*shared).clone());
+                film.add_pass_per_pixel(&pass_buffer, p.counts());
                 a.commit(p);
             }
             _ => film.add_pass(&pass_buffer, plan.spp, splat_scale(plan.spp)),
