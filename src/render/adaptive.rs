@@ -387,6 +387,43 @@ impl PassPixels {
         }
         n
     }
+
+    /// `tiles` with each one holding more than `max_samples` of this
+    /// pass's samples cut into strips of whole rows of about that many
+    /// (a row stays whole). An adaptive pass concentrates its samples in
+    /// a few tiles — on the Cornell box, those along the light's edge
+    /// take up to ten times a mean tile — and one of them started last
+    /// leaves the other threads idle; strips let them share it. The list
+    /// depends only on the counts, so the image stays the same for any
+    /// thread count.
+    pub fn split_heavy(&self, tiles: &[PixelRect], max_samples: u64) -> Vec<PixelRect> {
+        let mut out = Vec::with_capacity(tiles.len());
+        for tile in tiles {
+            if self.tile_total(tile) <= max_samples {
+                out.push(*tile);
+                continue;
+            }
+            let mut y0 = tile.y0;
+            let mut acc = 0;
+            for y in tile.y0..tile.y1 {
+                acc += self.tile_total(&PixelRect {
+                    y0: y,
+                    y1: y + 1,
+                    ..*tile
+                });
+                if acc >= max_samples || y + 1 == tile.y1 {
+                    out.push(PixelRect {
+                        y0,
+                        y1: y + 1,
+                        ..*tile
+                    });
+                    y0 = y + 1;
+                    acc = 0;
+                }
+            }
+        }
+        out
+    }
 }
 
 /// The adaptive part of a render: each pixel's share of every pass after
@@ -609,6 +646,40 @@ mod tests {
             uncommitted.get(2, 0).first,
             plan.next_pass(4).get(2, 0).first
         );
+    }
+
+    #[test]
+    fn heavy_tiles_are_cut_into_strips_that_cover_them() {
+        let region = PixelRect {
+            x0: 0,
+            y0: 0,
+            x1: 4,
+            y1: 8,
+        };
+        // Column 0 of the lower half is heavy.
+        let counts: Vec<u32> = (0..32)
+            .map(|i| if i % 4 == 0 && i >= 16 { 50 } else { 1 })
+            .collect();
+        let pass = PassPixels {
+            region,
+            counts,
+            first: Arc::new(vec![0; 32]),
+            total: 0,
+        };
+        let tiles = region.tiles(4);
+        let split = pass.split_heavy(&tiles, 60);
+        assert_eq!(split[0], tiles[0], "a light tile stays whole");
+        assert!(split.len() > 2, "{split:?}");
+        let covered: u64 = split.iter().map(|t| t.area() as u64).sum();
+        assert_eq!(covered, 32, "every pixel once");
+        for t in &split[1..] {
+            assert!(
+                pass.tile_total(t) <= 60 + 53,
+                "{t:?}: {}",
+                pass.tile_total(t)
+            );
+            assert_eq!((t.x0, t.x1), (0, 4), "whole rows");
+        }
     }
 
     /// Pixels whose sample is 1 with probability p, else 0 (a light's

@@ -27,6 +27,7 @@ pub mod schedule;
 mod settings;
 pub mod target;
 
+use std::borrow::Cow;
 use std::cell::RefCell;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -54,6 +55,10 @@ use schedule::{PlannedPass, Schedule};
 
 /// Tile edge in pixels.
 pub const TILE_SIZE: i64 = 16;
+
+/// An adaptive pass cuts a tile with more samples than this into strips
+/// (`adaptive::PassPixels::split_heavy`): four full batches.
+const HEAVY_TILE_SAMPLES: u64 = 4 * MAX_BATCH_LANES as u64;
 
 /// Why rendering stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -461,7 +466,12 @@ fn render_in_pool(
         };
         let pass_start = Instant::now();
         let first = film.passes() == 0;
-        let results: Vec<Option<TileResult>> = tiles
+        // An adaptive pass's heavy tiles, in strips (`split_heavy`).
+        let pass_tiles = match &plan.pixels {
+            Some(p) => Cow::Owned(p.split_heavy(&tiles, HEAVY_TILE_SAMPLES)),
+            None => Cow::Borrowed(&tiles[..]),
+        };
+        let results: Vec<Option<TileResult>> = pass_tiles
             .par_iter()
             .map(|&tile| {
                 if cut(first) {
@@ -476,7 +486,7 @@ fn render_in_pool(
         if results.iter().any(Option::is_none) {
             discarded_samples = results
                 .iter()
-                .zip(&tiles)
+                .zip(pass_tiles.iter())
                 .filter(|(r, _)| r.is_some())
                 .map(|(_, t)| tile_samples(t))
                 .sum();
