@@ -242,9 +242,21 @@ fn adaptive_sampling_spends_the_same_budget_for_a_fraction_of_the_error() {
 #[test]
 fn adaptive_images_do_not_depend_on_the_thread_count() {
     let path = edge_scene();
-    let (_, one, _) = render_file(&path, &[("adaptive", "on"), ("threads", "1")], None);
-    let (_, two, _) = render_file(&path, &[("adaptive", "on"), ("threads", "2")], None);
-    assert_eq!(one.image(), two.image());
+    // At 256 spp the edge's tiles hold more than 4,096 samples a pass and
+    // are cut into strips (`PassPixels::split_heavy`).
+    let render = |threads: &str| {
+        let overrides = [("adaptive", "on"), ("spp", "256"), ("threads", threads)];
+        let (_, film, stats) = render_file(&path, &overrides, None);
+        (film.image(), stats)
+    };
+    let (one, stats) = render("1");
+    let (two, _) = render("2");
+    assert!(
+        stats.adaptive.is_some_and(|a| a.max_spp > 1000),
+        "{:?}",
+        stats.adaptive
+    );
+    assert_eq!(one, two);
 }
 
 #[test]
