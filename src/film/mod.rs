@@ -204,7 +204,6 @@ pub struct Film {
     counts: Vec<u64>,
     aovs: Option<Vec<AovSum>>,
     passes: u32,
-    samples_per_pixel: u64,
     /// Camera samples taken over the window in all passes.
     samples: u64,
     rejected: u64,
@@ -269,7 +268,6 @@ impl Film {
             counts: vec![0; window.area()],
             aovs: aovs.any().then(|| vec![AovSum::default(); window.area()]),
             passes: 0,
-            samples_per_pixel: 0,
             samples: 0,
             rejected: 0,
         }
@@ -351,7 +349,6 @@ impl Film {
     /// `1 / samples_per_pixel` when the whole image is rendered.
     pub fn add_pass(&mut self, pass: &PassBuffer, samples_per_pixel: u32, splat_scale: f64) {
         self.add_pass_counts(pass, PassCounts::Uniform(samples_per_pixel), splat_scale);
-        self.samples_per_pixel += u64::from(samples_per_pixel);
     }
 
     /// Adds a pass whose pixels took different numbers of samples
@@ -360,15 +357,12 @@ impl Film {
     /// its own samples (only the unit box filter keeps samples in their
     /// pixel, which the renderer requires); a pixel without samples in the
     /// pass keeps its value and variance.
-    /// [`Film::samples_per_pixel`] is then the window's mean, rounded.
     pub fn add_pass_per_pixel(&mut self, pass: &PassBuffer, counts: &[u32]) {
         assert!(
             self.filter.is_unit_box(),
             "per-pixel sample counts need the unit box filter"
         );
         self.add_pass_counts(pass, PassCounts::PerPixel(counts), 0.0);
-        let area = self.pixels.len().max(1) as f64;
-        self.samples_per_pixel = (self.samples as f64 / area).round() as u64;
     }
 
     fn add_pass_counts(&mut self, pass: &PassBuffer, counts: PassCounts<'_>, splat_scale: f64) {
@@ -451,9 +445,11 @@ impl Film {
     }
 
     /// Camera samples per pixel so far (taken, including rejected ones;
-    /// [`FilmImage::samples`] counts the accepted ones per pixel).
+    /// [`FilmImage::samples`] counts the accepted ones per pixel): Σ of the
+    /// pass sizes, or the window's mean rounded once passes are adaptive.
     pub fn samples_per_pixel(&self) -> u64 {
-        self.samples_per_pixel
+        let area = self.pixels.len().max(1) as u64;
+        (self.samples + area / 2) / area
     }
 
     /// Rejected (NaN/∞/negative) samples and splats so far.

@@ -21,7 +21,7 @@
 //! more). Here pixel i's count is a function of its *neighbours'* pilot
 //! samples only — the predictor reads the noise and the values of the
 //! eight pixels around it, not its own ([`predict`]) — and of a hash of
-//! (seed, pass, pixel) for the rounding ([`round_counts`]). With the
+//! (seed, pass, pixel) for the rounding ([`round_count`]). With the
 //! box filter of radius ½ a pixel's value is the mean of its own samples,
 //! which are independent of its neighbours', so given its count that mean
 //! is an unbiased estimate: so is the image. One coupling remains: the
@@ -103,13 +103,10 @@ impl Setup {
     /// total it reaches).
     pub fn planned_spp(&self, pilot_spp: u64) -> f64 {
         let implied = pilot_spp as f64 / self.pilot_fraction;
-        match self.target_spp {
-            Some(t) => (t as f64).min(if self.time_limited() {
-                implied
-            } else {
-                t as f64
-            }),
-            None => implied,
+        match (self.target_spp, self.time_limited()) {
+            (Some(t), false) => t as f64,
+            (Some(t), true) => implied.min(t as f64),
+            (None, _) => implied,
         }
     }
 
@@ -241,33 +238,6 @@ pub fn predict(image: &FilmImage) -> Option<Vec<f64>> {
     Some(out)
 }
 
-/// `sqrt` of the mean of `values` over each pixel's eight neighbours
-/// (those inside the image), leaving the pixel itself out: the noise term
-/// of [`predict`] alone (its tests' model).
-#[cfg(test)]
-fn ring_mean(values: &[f64], width: usize, height: usize) -> Vec<f64> {
-    let mut out = vec![0.0; values.len()];
-    for y in 0..height {
-        for x in 0..width {
-            let (mut sum, mut n) = (0.0, 0u32);
-            for ny in y.saturating_sub(1)..(y + 2).min(height) {
-                for nx in x.saturating_sub(1)..(x + 2).min(width) {
-                    if (nx, ny) != (x, y) {
-                        sum += values[ny * width + nx];
-                        n += 1;
-                    }
-                }
-            }
-            out[y * width + x] = if n > 0 {
-                (sum / f64::from(n)).sqrt()
-            } else {
-                0.0
-            };
-        }
-    }
-    out
-}
-
 /// Neyman allocation with bounds: per pixel `nᵢ = clamp(c·qᵢ, floor,
 /// ceiling)`, with `c` found by bisection so that the mean of the `nᵢ` is
 /// `mean` (`floor ≤ mean ≤ ceiling`). Where every `qᵢ` is zero, or the
@@ -309,10 +279,9 @@ pub fn allocate(q: &[f64], floor: f64, mean: f64, ceiling: f64) -> Vec<f64> {
         .collect()
 }
 
-/// Rounds each target up or down at random, up with probability its
-/// fractional part, from a hash of (`seed`, index): the expected count is
-/// the target, and the draw is independent of every sample of the image.
-pub fn round_counts(targets: &[f64], seed: u64) -> Vec<u32> {
+/// `round_count` over `targets`, keyed by `seed` (the tests' form).
+#[cfg(test)]
+fn round_counts(targets: &[f64], seed: u64) -> Vec<u32> {
     let key = round_key(seed);
     targets
         .iter()
@@ -325,7 +294,10 @@ fn round_key(seed: u64) -> u64 {
     mix64(seed ^ 0xada9_71e5_a3b1_e5ed)
 }
 
-/// [`round_counts`] of target `t` at index `i`.
+/// Target `t` rounded up or down at random, up with probability its
+/// fractional part, from a hash of (`key`, index `i`): the expected count
+/// is the target, and the draw is independent of every sample of the
+/// image.
 #[inline]
 fn round_count(t: f64, key: u64, i: usize) -> u32 {
     let t = t.max(0.0);
@@ -353,7 +325,6 @@ pub struct PassPixels {
     region: PixelRect,
     counts: Vec<u32>,
     first: Arc<Vec<u64>>,
-    total: u64,
 }
 
 impl PassPixels {
@@ -372,11 +343,6 @@ impl PassPixels {
         &self.counts
     }
 
-    /// Samples of the pass.
-    pub fn total(&self) -> u64 {
-        self.total
-    }
-
     /// Samples of the pass inside `tile`.
     pub fn tile_total(&self, tile: &PixelRect) -> u64 {
         let mut n = 0;
@@ -392,7 +358,7 @@ impl PassPixels {
     /// pass's samples cut into strips of whole rows of about that many
     /// (a row stays whole). An adaptive pass concentrates its samples in
     /// a few tiles — on the Cornell box, those along the light's edge
-    /// take up to ten times a mean tile — and one of them started last
+    /// take up to 21 times a mean tile — and one of them started last
     /// leaves the other threads idle; strips let them share it. The list
     /// depends only on the counts, so the image stays the same for any
     /// thread count.
@@ -448,7 +414,7 @@ impl AdaptivePlan {
     /// for `planned_spp` samples per pixel on average in all
     /// ([`Setup::planned_spp`]): pixel i's share of the samples after the
     /// pilot is `nᵢ − pilot_spp`, with `nᵢ` from [`allocate`]. `seed`
-    /// drives the rounding ([`round_counts`]).
+    /// drives the rounding ([`round_count`]).
     pub fn new(
         pilot: &FilmImage,
         region: PixelRect,
@@ -491,7 +457,7 @@ impl AdaptivePlan {
 
     /// The next pass, of `nominal_spp` samples per pixel on average: pixel
     /// i takes `nominal_spp × weightᵢ`, rounded at random per (pass,
-    /// pixel) ([`round_counts`]), from its next sample index on.
+    /// pixel) ([`round_count`]), from its next sample index on.
     /// [`AdaptivePlan::commit`] records it once it is in the film.
     pub fn next_pass(&self, nominal_spp: u32) -> PassPixels {
         let key = round_key(mix64(self.seed ^ mix64(self.done)));
@@ -502,12 +468,10 @@ impl AdaptivePlan {
             .enumerate()
             .map(|(i, &w)| round_count(w * s, key, i))
             .collect();
-        let total = counts.iter().map(|&c| u64::from(c)).sum();
         PassPixels {
             region: self.region,
             counts,
             first: Arc::clone(&self.next),
-            total,
         }
     }
 
@@ -664,7 +628,6 @@ mod tests {
             region,
             counts,
             first: Arc::new(vec![0; 32]),
-            total: 0,
         };
         let tiles = region.tiles(4);
         let split = pass.split_heavy(&tiles, 60);
@@ -684,14 +647,15 @@ mod tests {
 
     /// Pixels whose sample is 1 with probability p, else 0 (a light's
     /// edge), in a 1-pixel-high strip: a pilot of `pilot` samples, then an
-    /// allocation from `predictor`, then the rest. Returns the mean over
+    /// allocation from `predictor` (given the pilot's image), then the
+    /// rest. Returns the mean over
     /// `trials` of each pixel's final value.
     fn simulate(
         p: &[f64],
         pilot: u32,
         mean_spp: u32,
         trials: u64,
-        predictor: impl Fn(&[f64]) -> Vec<f64>,
+        predictor: impl Fn(&FilmImage) -> Vec<f64>,
     ) -> Vec<f64> {
         let w = p.len();
         let mut rng = 0x853c_49e6_748f_ea9bu64;
@@ -702,14 +666,19 @@ mod tests {
         let mut mean = vec![0.0; w];
         for t in 0..trials {
             let mut sums = vec![0.0; w];
-            let mut per_sample_var = vec![0.0; w];
+            // The pilot as the film gives it: each pixel's mean and the
+            // variance of that mean (the sample variance over `pilot`).
+            let mut img = image(w, 1, |_| 0.0, pilot);
             for i in 0..w {
                 let hits = (0..pilot).filter(|_| draw(p[i])).count() as f64;
                 let m = hits / f64::from(pilot);
                 sums[i] = hits;
-                per_sample_var[i] = m * (1.0 - m) * f64::from(pilot) / f64::from(pilot - 1);
+                let per_sample = m * (1.0 - m) * f64::from(pilot) / f64::from(pilot - 1);
+                img.rgb[i] = Rgb::new(m as f32, 0.0, 0.0);
+                img.variance.as_mut().unwrap()[i] =
+                    Rgb::new((per_sample / f64::from(pilot)) as f32, 0.0, 0.0);
             }
-            let q = predictor(&per_sample_var);
+            let q = predictor(&img);
             let targets = allocate(&q, f64::from(pilot), f64::from(mean_spp), 1e9);
             let extra: Vec<f64> = targets.iter().map(|&n| n - f64::from(pilot)).collect();
             let counts = round_counts(&extra, t);
@@ -728,8 +697,14 @@ mod tests {
             .map(|i| if i % 2 == 0 { 0.1 } else { 0.5 })
             .collect();
         let trials = 4000;
-        let ring = |v: &[f64]| ring_mean(v, v.len(), 1);
-        let own = |v: &[f64]| v.iter().map(|x| x.sqrt()).collect::<Vec<_>>();
+        // The renderer's predictor, and one that reads the pixel itself.
+        let ring = |img: &FilmImage| predict(img).unwrap();
+        let own = |img: &FilmImage| {
+            let var = img.variance.as_ref().unwrap();
+            (var.iter().zip(&img.samples))
+                .map(|(v, &n)| (f64::from(v.r) * f64::from(n)).sqrt())
+                .collect::<Vec<_>>()
+        };
         let z = |means: &[f64]| {
             // Mean bias over the p = 0.1 pixels, in units of its standard
             // error (a Bernoulli mean of at least 2 samples per trial
